@@ -1,0 +1,75 @@
+"""``tsfuzzy`` command line: ``tsfuzzy paper``, ``tsfuzzy design FILE``.
+
+Exit status: 0 success (certified, for ``design``), 1 ran but not certified,
+2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .._version import __version__
+from ..exceptions import TsfuzzyError
+
+__all__ = ["main"]
+
+
+def _progress(msg: str) -> None:
+    print(f"[tsfuzzy] {msg}", flush=True)
+
+
+def _cmd_paper(args) -> int:
+    from ..reports.paper import paper_runs, response_metrics, simulate_run, write_paper_figures, PAPER_GAINS
+
+    results = {}
+    for run in paper_runs():
+        t0 = time.perf_counter()
+        sim = simulate_run(run)
+        results[run.key] = (run, sim, response_metrics(sim, PAPER_GAINS["setpoint_m"]))
+        _progress(f"simulated {run.title} in {time.perf_counter() - t0:.1f} s")
+    files = write_paper_figures(results, args.out)
+    _progress(f"report: {files[-1]}")
+    return 0
+
+
+def _cmd_design(args) -> int:
+    from ..design.pipeline import run_design_file
+
+    return run_design_file(args.file, args.out, progress=_progress)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tsfuzzy",
+        description="Design and certify Takagi-Sugeno fuzzy controllers with LMIs.",
+    )
+    p.add_argument("--version", action="version", version=f"tsfuzzy {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    paper = sub.add_parser("paper", help="reproduce the seed paper's Figures 2-11 (PID, SMC on the servo)",
+                           description="Simulate the seed's PID and SMC scenarios and write figures and paper.md.")
+    paper.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder (default out/paper)")
+    paper.set_defaults(func=_cmd_paper)
+    design = sub.add_parser("design", help="run a design file: gains, certificate, validation, report",
+                            description="Run the pipeline of a designs/*.toml file and write report.md, "
+                                        "report.html, certificate.json and figures. Exit 0 certified, "
+                                        "1 not certified, 2 bad input.")
+    design.add_argument("file", type=Path, help="a design file (TOML)")
+    design.add_argument("--out", type=Path, default=None, help="output folder (default out/<design name>)")
+    design.set_defaults(func=_cmd_design)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (TsfuzzyError, ValueError, TypeError, OSError) as exc:
+        print(f"tsfuzzy: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,78 @@
+"""The controller interface used by :func:`tsfuzzy.simulate`.
+
+A controller is bound to a plant (``bind``), then the simulator integrates its
+states ``xc`` together with the plant's. Every method is vectorized: ``x`` of
+shape ``(..., n)``, ``xc`` of shape ``(..., nc)``, ``ref`` a tuple
+``(r, r', r'', r''')`` of arrays broadcastable to ``x.shape[:-1]``.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .._validation import check_matrix
+
+__all__ = ["Controller", "Feedback", "StateFeedback"]
+
+
+class Controller:
+    """Base class. Stateless controllers only implement :meth:`output`."""
+
+    n_states: int = 0
+    state_names: tuple[str, ...] = ()
+
+    def bind(self, plant) -> "Controller":
+        """Return a controller ready for ``plant`` (resolves indices, checks compatibility)."""
+        self.plant = plant
+        return self
+
+    def initial_state(self, x0, ref0) -> np.ndarray:
+        return np.zeros(np.shape(x0)[:-1] + (self.n_states,))
+
+    def output(self, t, x, xc, ref):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def derivative(self, t, x, xc, ref):
+        return np.zeros(np.shape(x)[:-1] + (self.n_states,))
+
+
+class Feedback(Controller):
+    """Any static law u = law(t, x, r) given as a vectorized callable returning (..., m)."""
+
+    def __init__(self, law: Callable):
+        if not callable(law):
+            raise TypeError(f"law must be callable, got {type(law).__name__}")
+        self.law = law
+
+    def output(self, t, x, xc, ref):
+        u = np.asarray(self.law(t, x, ref[0]), dtype=float)
+        return u if u.shape[-1:] == (self.plant.n_inputs,) and u.ndim == np.ndim(x) else u[..., None]
+
+
+class StateFeedback(Controller):
+    """Linear state feedback about the setpoint's equilibrium: u = -K (x - x_ref(r)).
+
+    Parameters
+    ----------
+    K : array_like, shape (m, n)
+        Gain in python-control's sign convention.
+    """
+
+    def __init__(self, K):
+        self.K = np.atleast_2d(np.asarray(K, dtype=float))
+
+    def bind(self, plant):
+        self.K = check_matrix("K", self.K, (plant.n_inputs, plant.n_states))
+        return super().bind(plant)
+
+    def error(self, x, r):
+        """x - x_ref(r), where x_ref is the equilibrium at position r."""
+        e = np.array(x, dtype=float, copy=True)
+        k = self.plant.index(self.plant.position_state)
+        e[..., k] = e[..., k] - r
+        return e
+
+    def output(self, t, x, xc, ref):
+        return -np.einsum("mn,...n->...m", self.K, self.error(x, ref[0]))

@@ -1,0 +1,61 @@
+"""Exceptions raised by tsfuzzy.
+
+Every exception subclasses a built-in one, so that ``except ValueError`` keeps
+working for callers that do not know tsfuzzy, and :class:`TsfuzzyError` lets a
+caller catch everything the library raises on purpose.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "TsfuzzyError",
+    "ParameterError",
+    "ShapeError",
+    "RegionError",
+    "NotStabilizableError",
+    "NoExactModelError",
+    "SolverNotInstalledError",
+    "UnknownRelaxationError",
+    "SimulationError",
+    "DesignFileError",
+]
+
+
+class TsfuzzyError(Exception):
+    """Base class of every error tsfuzzy raises on purpose."""
+
+
+class ParameterError(TsfuzzyError, ValueError):
+    """A physical or numerical parameter is out of its allowed range."""
+
+
+class ShapeError(TsfuzzyError, ValueError):
+    """A matrix or array has the wrong shape, or holds NaN or inf."""
+
+
+class RegionError(TsfuzzyError, ValueError):
+    """A region of the state space is empty, inverted or names unknown states."""
+
+
+class NotStabilizableError(TsfuzzyError, ValueError):
+    """A rule (A_j, B_j) has an uncontrollable mode that is not stable."""
+
+
+class NoExactModelError(TsfuzzyError, ValueError):
+    """The plant has no exact quasi-LPV form with bounded scheduling variables."""
+
+
+class SolverNotInstalledError(TsfuzzyError, ImportError):
+    """The requested LMI solver is not installed."""
+
+
+class UnknownRelaxationError(TsfuzzyError, ValueError):
+    """The requested PDC relaxation is not in the registry."""
+
+
+class SimulationError(TsfuzzyError, RuntimeError):
+    """A simulation diverged or its integrator failed."""
+
+
+class DesignFileError(TsfuzzyError, ValueError):
+    """A design file has an unknown key, a wrong type or a bad value."""

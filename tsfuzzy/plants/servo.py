@@ -1,0 +1,179 @@
+"""The seed's position servo (eq. 5) and the friction mass of the classic experiments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import check_parameter
+from ..friction.lugre import LuGre
+from ..friction.static import CoulombViscous, Stribeck
+from .base import Plant
+from .motor import DCMotor
+
+__all__ = ["Servo", "FrictionMass"]
+
+_FRICTIONS = (CoulombViscous, Stribeck, LuGre)
+
+
+def _check_friction(friction, owner):
+    if not isinstance(friction, _FRICTIONS):
+        raise TypeError(
+            f"{owner}: friction must be CoulombViscous, Stribeck or LuGre, got {type(friction).__name__}"
+        )
+    return friction
+
+
+class _FrictionPlant(Plant):
+    """Shared part: x' = v, m v' = force_in - F(v, z), z' = LuGre (if any)."""
+
+    def __init__(self, friction, mass: float):
+        self.friction = _check_friction(friction, type(self).__name__)
+        self.mass = check_parameter("mass", mass, positive=True, owner=type(self).__name__)
+        self.has_bristles = isinstance(friction, LuGre)
+
+    def _driving_force(self, x, u):
+        raise NotImplementedError
+
+    def friction_force(self, x, u=None):
+        x = np.asarray(x, dtype=float)
+        v = x[..., 1]
+        if self.has_bristles:
+            return self.friction.force(v, x[..., -1])
+        applied = None
+        if getattr(self.friction, "karnopp_velocity", None) is not None:
+            if u is None and self.input_drives_mass:
+                u = np.zeros(x.shape[:-1] + (1,))
+            applied = self._driving_force(x, u)
+        return self.friction.force(v, applied=applied)
+
+    input_drives_mass = False
+
+    @property
+    def state_scale(self):
+        """Typical magnitude of each state, used for absolute tolerances."""
+        scale = {"x": 1e-2, "v": 1e-2, "i": 1.0, "z": float(np.max(self.friction.Fs)) /
+                 float(np.max(getattr(self.friction, "sigma0", 1.0)))}
+        return np.array([scale[s] for s in self.state_names])
+
+    def _common(self, x, u):
+        F = self.friction_force(x, u)
+        acc = (self._driving_force(x, u) - F) / self.mass
+        return F, acc
+
+
+class Servo(_FrictionPlant):
+    """DC-motor position servo with friction: seed eq. (5), generalized with the load's mass.
+
+    States ``("x", "v", "i", "z")`` with LuGre friction, ``("x", "v", "i")``
+    otherwise; one input u in volts::
+
+        x' = v
+        m v' = Km i - F(v, z)
+        i' = -a v - b i + c u
+        z' = v - sigma0 |v| z / g(v)        (LuGre only)
+
+    The seed's eq. (5) is the case m = 1 with its typo in z' (see
+    :class:`~tsfuzzy.LuGre`).
+
+    Parameters
+    ----------
+    friction : CoulombViscous, Stribeck or LuGre
+    motor : DCMotor
+    mass : float
+        Load mass in kg (default 1, as in the seed).
+    """
+
+    def __init__(self, friction, motor: DCMotor, mass: float = 1.0):
+        super().__init__(friction, mass)
+        if not isinstance(motor, DCMotor):
+            raise TypeError(f"Servo: motor must be a DCMotor, got {type(motor).__name__}")
+        self.motor = motor
+        self.state_names = ("x", "v", "i", "z") if self.has_bristles else ("x", "v", "i")
+        self.input_names = ("u",)
+
+    @classmethod
+    def seed(cls, friction: str = "lugre", mass: float = 1.0) -> "Servo":
+        """The seed's servo with Table 1 values; ``friction`` is "lugre" or "stribeck"."""
+        table = {"lugre": LuGre.seed, "stribeck": Stribeck.seed, "coulomb": CoulombViscous.seed}
+        try:
+            fr = table[friction.lower()]()
+        except KeyError:
+            raise ValueError(f"friction must be one of {sorted(table)}, got {friction!r}") from None
+        return cls(fr, DCMotor.seed(), mass=mass)
+
+    def _driving_force(self, x, u):
+        return self.motor.Km * x[..., 2]
+
+    def dynamics(self, t, x, u):
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        v, i = x[..., 1], x[..., 2]
+        mo, fr = self.motor, self.friction
+        out = np.empty(np.broadcast_shapes(x.shape, u.shape[:-1] + (1,), np.shape(self.mass) + (1,)))
+        if self.has_bristles:
+            z = x[..., 3]
+            dz = v - fr.theta(v) * z
+            F = fr.sigma0 * z + fr.sigma1 * dz + fr.sigma2 * v
+            out[..., 3] = dz
+        else:
+            F = self.friction_force(x, u)
+        out[..., 0] = v
+        out[..., 1] = (mo.Km * i - F) / self.mass
+        out[..., 2] = -mo.a * v - mo.b * i + mo.c * u[..., 0]
+        return out
+
+    def jacobian(self, x, u):
+        """Analytic (A, B) = (df/dx, df/du); sgn's jump at v = 0 is left out."""
+        x = np.asarray(x, dtype=float)
+        n = self.n_states
+        shape = np.broadcast_shapes(x.shape[:-1], np.shape(u)[:-1])
+        A = np.zeros(shape + (n, n))
+        B = np.zeros(shape + (n, 1))
+        v = x[..., 1]
+        m, mo, fr = self.mass, self.motor, self.friction
+        A[..., 0, 1] = 1.0
+        A[..., 2, 1] = -mo.a
+        A[..., 2, 2] = -mo.b
+        B[..., 2, 0] = mo.c
+        A[..., 1, 2] = mo.Km / m
+        if self.has_bristles:
+            z = x[..., 3]
+            theta, slope = fr.theta_and_slope(v)
+            dzdv = 1.0 - slope * z
+            dzdz = -theta
+            A[..., 3, 1] = dzdv
+            A[..., 3, 3] = dzdz
+            A[..., 1, 1] = -(fr.sigma1 * dzdv + fr.sigma2) / m
+            A[..., 1, 3] = -(fr.sigma0 + fr.sigma1 * dzdz) / m
+        else:
+            A[..., 1, 1] = -fr.force_slope(v) / m
+        return A, B
+
+
+class FrictionMass(_FrictionPlant):
+    """A mass pushed by a force input u (N) against friction.
+
+    States ``("x", "v", "z")`` with LuGre friction, ``("x", "v")`` otherwise:
+    x' = v, m v' = u - F(v, z), z' as in LuGre. The set-up of the classic
+    LuGre experiments (Canudas de Wit et al. 1995).
+    """
+
+    input_drives_mass = True
+
+    def __init__(self, friction, mass: float = 1.0):
+        super().__init__(friction, mass)
+        self.state_names = ("x", "v", "z") if self.has_bristles else ("x", "v")
+        self.input_names = ("F",)
+
+    def _driving_force(self, x, u):
+        return np.asarray(u, dtype=float)[..., 0]
+
+    def dynamics(self, t, x, u):
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        v = x[..., 1]
+        _, acc = self._common(x, u)
+        cols = [v, acc]
+        if self.has_bristles:
+            cols.append(self.friction.internal_rate(v, x[..., 2]))
+        return np.stack(np.broadcast_arrays(*cols), axis=-1)

@@ -1,0 +1,1 @@
+"""Reports: the paper reproduction, certificate and design reports."""

@@ -1,0 +1,97 @@
+"""Integration methods for :func:`tsfuzzy.simulate`, one function each, in a registry.
+
+Each method integrates y' = rhs(t, y) for a batch y of shape (N, d) and
+returns ``(t, Y, failure)``: the output times reached, the states there,
+shape (T, N, d), and None or the integrator's own words when it stopped early.
+The caller checks Y for divergence (trial points inside an implicit step may
+be wild; only accepted output points are judged).
+
+Accuracy on the seed's LuGre servo (sigma0 = 1e4; measured against a Radau
+run at rtol = 1e-10, see ``benchmarks/simulate_speed.py``):
+
+* ``"lsoda"`` (default): LSODA from ODEPACK, switching between Adams and BDF
+  with a banded finite-difference Jacobian (one band per trajectory in a
+  batch). rtol = 1e-6 gives position errors below about 1e-6 m.
+* ``"radau"``: scipy's Radau IIA (order 5), with the block-diagonal sparsity
+  of a batch; slower, for tight-tolerance references.
+* ``"rk4"``: the seed's fixed-step 4th-order Runge-Kutta. Explicit, so the
+  step must resolve the bristle dynamics: dt <= 1e-4 s for Table 1
+  (the sliding rate sigma0 |v| / g(v) reaches 1e3 1/s at 1 m/s); the error is
+  O(dt^4) for smooth laws and O(dt) for switching (sign) laws.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.integrate import ODEintWarning, odeint, solve_ivp
+from scipy.sparse import block_diag
+
+
+__all__ = ["METHODS", "integrate"]
+
+
+def _rk4(rhs, y0, t_grid, *, dt, max_abs, **_):
+    t_final = float(t_grid[-1])
+    n_steps = int(np.ceil(t_final / dt - 1e-9))
+    h = t_final / n_steps
+    record = max(1, int(round((len(t_grid) - 1) and n_steps / (len(t_grid) - 1))))
+    times, states = [0.0], [y0.copy()]
+    y, t = y0.copy(), 0.0
+    for k in range(1, n_steps + 1):
+        k1 = rhs(t, y)
+        k2 = rhs(t + h / 2, y + h / 2 * k1)
+        k3 = rhs(t + h / 2, y + h / 2 * k2)
+        k4 = rhs(t + h, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t = k * h
+        if k % record == 0 or k == n_steps:
+            times.append(t)
+            states.append(y)
+            if not np.all(np.abs(y) <= max_abs):
+                break
+    return np.asarray(times), np.stack(states), None
+
+
+def _lsoda(rhs, y0, t_grid, *, rtol, atol, max_steps, **_):
+    N, d = y0.shape
+    band = dict(ml=d - 1, mu=d - 1) if N > 1 else {}
+
+    def flat(t, y):
+        return rhs(t, y.reshape(N, d)).ravel()
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ODEintWarning)
+        y, info = odeint(flat, y0.ravel(), t_grid, tfirst=True, rtol=rtol, atol=np.tile(atol, N),
+                         mxstep=max_steps, full_output=True, **band)
+    y = y.reshape(len(t_grid), N, d)
+    if info["message"] != "Integration successful.":
+        tcur = np.asarray(info["tcur"])
+        ok = tcur >= t_grid[1:] * (1 - 1e-12)
+        done = 1 + (int(np.argmin(ok)) if not ok.all() else len(ok))
+        reached = float(t_grid[done - 1])
+        return t_grid[:done], y[:done], (f"lsoda stopped near t = {reached:.6g} s: {info['message']}; "
+                                         "try method='radau' or a looser rtol")
+    return t_grid, y, None
+
+
+def _radau(rhs, y0, t_grid, *, rtol, atol, **_):
+    N, d = y0.shape
+    sparsity = block_diag([np.ones((d, d))] * N) if N > 1 else None
+    sol = solve_ivp(lambda t, y: rhs(t, y.reshape(N, d)).ravel(), (t_grid[0], t_grid[-1]), y0.ravel(),
+                    method="Radau", t_eval=t_grid, rtol=rtol, atol=np.tile(atol, N), jac_sparsity=sparsity)
+    failure = None if sol.success else f"radau stopped near t = {sol.t[-1] if len(sol.t) else 0.0:.6g} s: {sol.message}"
+    return sol.t, sol.y.T.reshape(len(sol.t), N, d), failure
+
+
+METHODS = {"rk4": _rk4, "lsoda": _lsoda, "radau": _radau}
+
+
+def integrate(method: str, rhs, y0, t_grid, **options):
+    """Run the registered ``method``; raise ValueError quoting an unknown name."""
+    try:
+        fn = METHODS[method]
+    except KeyError:
+        raise ValueError(f"method={method!r} is not known; choose one of {sorted(METHODS)}") from None
+    return fn(rhs, y0, t_grid, **options)

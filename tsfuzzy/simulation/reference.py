@@ -1,0 +1,92 @@
+"""Setpoint signals with the derivatives that model-based controllers need."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["Reference", "Constant", "Step", "as_reference"]
+
+
+class Reference:
+    """A position setpoint r(t). ``evaluate(t)`` returns (r, r', r'', r''').
+
+    Values may be arrays of shape (N,) for a batch of setpoints.
+    """
+
+    def evaluate(self, t):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __call__(self, t):
+        return self.evaluate(t)[0]
+
+    @property
+    def size(self) -> int | None:
+        """Batch size of the setpoints, or None for a single one."""
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class Constant(Reference):
+    """A constant setpoint (or a batch of them)."""
+
+    value: float | np.ndarray = 0.0
+
+    def evaluate(self, t):
+        t = np.asarray(t, dtype=float)
+        r = np.asarray(self.value, dtype=float) + 0.0 * t
+        z = np.zeros_like(r)
+        return r, z, z, z
+
+    @property
+    def size(self):
+        v = np.asarray(self.value)
+        return None if v.ndim == 0 else v.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class Step(Reference):
+    """A step from ``initial`` to ``final`` at ``time`` (derivatives zero away from it)."""
+
+    final: float | np.ndarray = 1.0
+    time: float = 0.0
+    initial: float = 0.0
+
+    def evaluate(self, t):
+        t = np.asarray(t, dtype=float)
+        r = np.where(t >= self.time, np.asarray(self.final, dtype=float), self.initial) + 0.0 * t
+        z = np.zeros_like(r)
+        return r, z, z, z
+
+    @property
+    def size(self):
+        v = np.asarray(self.final)
+        return None if v.ndim == 0 else v.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class _Callable(Reference):
+    func: Callable
+
+    def evaluate(self, t):
+        r = np.asarray(np.vectorize(self.func, otypes=[float])(t), dtype=float)
+        z = np.zeros_like(r)
+        return r, z, z, z
+
+
+def as_reference(reference) -> Reference:
+    """Accept a :class:`Reference`, a number or array (constant), or a callable r(t).
+
+    A callable's derivatives are taken as zero; give a :class:`Reference`
+    subclass when a controller needs them (the sliding-mode law does).
+    """
+    if isinstance(reference, Reference):
+        return reference
+    if callable(reference):
+        return _Callable(reference)
+    arr = np.asarray(reference, dtype=float)
+    if arr.ndim > 1 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"reference must be a finite number or a 1-D array of setpoints, got {reference!r}")
+    return Constant(arr if arr.ndim else float(arr))

@@ -1,0 +1,145 @@
+"""The shared simulator: one entry point for every plant and controller."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..controllers.base import Controller, Feedback
+from ..exceptions import SimulationError
+from .methods import METHODS, integrate
+from .reference import as_reference
+from .result import Simulation
+
+__all__ = ["simulate"]
+
+
+def _batch_size(*sizes):
+    sizes = {s for s in sizes if s is not None and s != 1}
+    if len(sizes) > 1:
+        raise ValueError(f"batch sizes do not agree: {sorted(sizes)}")
+    return sizes.pop() if sizes else None
+
+
+def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference=0.0,
+             method: str = "lsoda", dt: float | None = None, rtol: float = 1e-6,
+             atol=None, n_points: int = 2001, max_abs: float = 1e8,
+             max_steps: int = 500_000) -> Simulation:
+    """Simulate ``plant`` in closed loop with ``controller`` from 0 to ``t_final``.
+
+    The controller's own states (integrators, filters, prefilters) are
+    integrated together with the plant's. A batch is run when ``x0`` has shape
+    (N, n), when ``reference`` holds N setpoints, or when the plant's parameters
+    are arrays of length N; all members share one vectorized integration.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller, callable or None
+        A :class:`~tsfuzzy.controllers.Controller`, a vectorized law
+        ``u = f(t, x, r)``, or None for zero input.
+    t_final : float
+        End time in s.
+    x0 : array_like, optional
+        Initial state(s), default the plant at rest at the origin.
+    reference : float, array, callable or Reference
+        Position setpoint r(t).
+    method : {"lsoda", "radau", "rk4"}
+        See :mod:`tsfuzzy.simulation.methods` for the accuracy of each.
+    dt : float, optional
+        Step of "rk4" (required there).
+    rtol, atol : float
+        Tolerances of the adaptive methods; ``atol`` defaults to
+        ``rtol * plant.state_scale`` per state (1e-3 * rtol for the controller's).
+    n_points : int
+        Number of output times.
+    max_abs : float
+        Any state beyond this magnitude stops the run with a
+        :class:`~tsfuzzy.SimulationError` naming the time and the state.
+
+    Returns
+    -------
+    Simulation
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> sim = tsf.simulate(tsf.Servo.seed("lugre"), tsf.PID(2000.0, 0.5, 0.05), 1.0, reference=0.01)
+    >>> sim.state("x").shape
+    (2001,)
+    """
+    t_final = float(t_final)
+    if not (np.isfinite(t_final) and t_final > 0):
+        raise ValueError(f"t_final must be a positive number of seconds, got {t_final!r}")
+    if method not in METHODS:
+        raise ValueError(f"method={method!r} is not known; choose one of {sorted(METHODS)}")
+    if method == "rk4" and (dt is None or not dt > 0):
+        raise ValueError(f"method='rk4' needs a positive step dt, got dt={dt!r}")
+    if n_points < 2:
+        raise ValueError(f"n_points must be >= 2, got {n_points!r}")
+    ref = as_reference(reference)
+    if controller is None:
+        controller = Feedback(lambda t, x, r: np.zeros(np.shape(x)[:-1] + (plant.n_inputs,)))
+    elif not isinstance(controller, Controller):
+        controller = Feedback(controller)
+    ctrl = controller.bind(plant)
+    n, nc = plant.n_states, ctrl.n_states
+
+    x0 = plant.equilibrium(0.0) if x0 is None else plant.check_state(x0)
+    probe = plant.dynamics(0.0, x0, np.zeros(x0.shape[:-1] + (plant.n_inputs,)))
+    N = _batch_size(x0.shape[0] if x0.ndim == 2 else None, ref.size,
+                    probe.shape[0] if probe.ndim == 2 else None)
+    single = N is None
+    N = 1 if single else N
+    x0 = np.broadcast_to(x0, (N, n)).astype(float)
+    ref0 = tuple(np.broadcast_to(a, (N,)) for a in ref.evaluate(0.0))
+    xc0 = np.broadcast_to(ctrl.initial_state(x0, ref0), (N, nc))
+    y0 = np.concatenate([x0, xc0], axis=1)
+
+    names = tuple(plant.state_names) + tuple(f"controller.{s}" for s in ctrl.state_names)
+
+    def rhs(t, y):
+        x, xc = y[:, :n], y[:, n:]
+        r = ref.evaluate(t)
+        u = ctrl.output(t, x, xc, r)
+        dx = plant.dynamics(t, x, u)
+        if nc:
+            return np.concatenate([dx, ctrl.derivative(t, x, xc, r)], axis=1)
+        return dx
+
+    if atol is None:
+        scale = np.asarray(getattr(plant, "state_scale", np.ones(n)), dtype=float)
+        atol = np.concatenate([rtol * scale, np.full(nc, 1e-3 * rtol)])
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (n + nc,))
+    t_grid = np.linspace(0.0, t_final, n_points)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        t, Y, failure = integrate(method, rhs, y0, t_grid, dt=dt, rtol=rtol, atol=atol,
+                                  max_steps=max_steps, max_abs=max_abs)
+    _check_divergence(t, Y, names, max_abs, failure)
+
+    x, xc = Y[..., :n], Y[..., n:]
+    refs = _ref_on_grid(ref, t, N)
+    u = ctrl.output(t[:, None], x, xc, refs)
+    F = plant.friction_force(x, u)
+    out = dict(x=x, u=u, friction=np.broadcast_to(F, (len(t), N)), reference=refs[0], controller_states=xc)
+    if single:
+        out = {k: v[:, 0] for k, v in out.items()}
+    else:
+        out = {k: np.moveaxis(v, 1, 0) for k, v in out.items()}
+    return Simulation(t=t, state_names=tuple(plant.state_names), method=method, **out)
+
+
+def _ref_on_grid(ref, t, N):
+    vals = ref.evaluate(t[:, None] + np.zeros((1, N)))
+    return tuple(np.broadcast_to(v, (len(t), N)) for v in vals)
+
+
+def _check_divergence(t, Y, names, max_abs, failure):
+    """Raise SimulationError at the first output time where a state left its bound."""
+    bad = ~np.isfinite(Y) | (np.abs(Y) > max_abs)
+    if bad.any():
+        k_t = int(np.argmax(bad.any(axis=(1, 2))))
+        k_s = int(np.argmax(bad[k_t].any(axis=0)))
+        raise SimulationError(f"the simulation diverged at t = {t[k_t]:.6g} s: state {names[k_s]!r} "
+                              f"left |value| <= {max_abs:g}" + (f" ({failure})" if failure else ""))
+    if failure:
+        raise SimulationError(failure)
