@@ -21,6 +21,11 @@ from .exceptions import (
 from .friction import CoulombViscous, LuGre, Stribeck
 from .plants import DCMotor, FrictionMass, NonlinearPlant, Plant, Servo
 from .simulation import Constant, Reference, Simulation, Step, simulate
+from .ts import QuasiLPV, Rule, SchedulingVariable, TSModel, local_model, sector_model
+from .gains import Gains, rulewise_lqr
+from .controllers.pdc import PDC
+from .certificates import CERTIFICATE_SCHEMA, Certificate, Design, certify, synthesize
+from .lmi import RELAXATIONS
 
 __all__ = [
     "__version__",
@@ -28,6 +33,9 @@ __all__ = [
     "DCMotor", "Servo", "FrictionMass", "NonlinearPlant", "Plant",
     "Controller", "Feedback", "StateFeedback", "PID", "SlidingMode",
     "simulate", "Simulation", "Reference", "Constant", "Step",
+    "QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "sector_model", "local_model",
+    "Gains", "rulewise_lqr", "PDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
+    "RELAXATIONS",
     "TsfuzzyError", "ParameterError", "ShapeError", "RegionError", "NotStabilizableError",
     "NoExactModelError", "SolverNotInstalledError", "UnknownRelaxationError", "SimulationError",
     "DesignFileError",

@@ -104,6 +104,10 @@ class Servo(_FrictionPlant):
     def _driving_force(self, x, u):
         return self.motor.Km * x[..., 2]
 
+    def quasi_lpv(self):
+        """The exact quasi-LPV form (LuGre friction only); see :func:`_servo_quasi_lpv`."""
+        return _servo_quasi_lpv(self)
+
     def dynamics(self, t, x, u):
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
@@ -168,6 +172,10 @@ class FrictionMass(_FrictionPlant):
     def _driving_force(self, x, u):
         return np.asarray(u, dtype=float)[..., 0]
 
+    def quasi_lpv(self):
+        """The exact quasi-LPV form (LuGre friction only); see :func:`_mass_quasi_lpv`."""
+        return _mass_quasi_lpv(self)
+
     def dynamics(self, t, x, u):
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
@@ -177,3 +185,75 @@ class FrictionMass(_FrictionPlant):
         if self.has_bristles:
             cols.append(self.friction.internal_rate(v, x[..., 2]))
         return np.stack(np.broadcast_arrays(*cols), axis=-1)
+
+
+def _theta_variable(fr: LuGre, v_index: int) -> "SchedulingVariable":
+    from ..ts.lpv import SchedulingVariable
+
+    def bounds(region):
+        lo, hi = region["v"]
+        vmin = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+        vmax = max(abs(lo), abs(hi))
+        return float(fr.theta(vmin)), float(fr.theta(vmax))
+
+    return SchedulingVariable(
+        "theta", lambda x: fr.theta(np.asarray(x)[..., v_index]), ("v",), bounds=bounds,
+        how="theta = sigma0 |v| / g(v) is even and increasing in |v| (g decreases in |v|), "
+            "so its range over an interval of v is [theta(min |v|), theta(max |v|)]")
+
+
+def _require_lugre(plant) -> LuGre:
+    from ..exceptions import NoExactModelError
+
+    fr = plant.friction
+    if not isinstance(fr, LuGre):
+        raise NoExactModelError(
+            f"{type(fr).__name__} friction has no exact quasi-LPV form around v = 0: F(v)/v is unbounded there "
+            "(the jump of sgn at v = 0). Use the bounded-disturbance form instead: "
+            "tsfuzzy.friction_disturbance_model(plant), which treats the friction force as a bounded input."
+        )
+    if np.ndim(fr.sigma0) or np.ndim(plant.mass):
+        raise NoExactModelError("the quasi-LPV form needs scalar parameters, not a parameter batch")
+    return fr
+
+
+def _servo_quasi_lpv(self):
+    """Exact quasi-LPV form of the LuGre servo, theta = sigma0 |v| / g(v) >= 0::
+
+        x' = v
+        v' = (Km i - (sigma1 + sigma2) v - sigma0 z + sigma1 theta z) / m
+        i' = -a v - b i + c u
+        z' = v - theta z
+
+    At theta = 0 (v = 0) this is the seed's rule (18).
+    """
+    from ..ts.lpv import QuasiLPV
+
+    fr = _require_lugre(self)
+    m, mo = self.mass, self.motor
+    A0 = np.array([[0, 1, 0, 0],
+                   [0, -(fr.sigma1 + fr.sigma2) / m, mo.Km / m, -fr.sigma0 / m],
+                   [0, -mo.a, -mo.b, 0],
+                   [0, 1, 0, 0]], dtype=float)
+    A1 = np.zeros((4, 4))
+    A1[1, 3] = fr.sigma1 / m
+    A1[3, 3] = -1.0
+    B0 = np.array([[0], [0], [mo.c], [0]], dtype=float)
+    return QuasiLPV(A0, B0, (A1,), (np.zeros((4, 1)),), (_theta_variable(fr, 1),), self.state_names,
+                    self.input_names, notes="exact for LuGre friction; theta = sigma0 |v| / g(v)")
+
+
+def _mass_quasi_lpv(self):
+    """Exact quasi-LPV form of the LuGre friction mass (states x, v, z; input force)."""
+    from ..ts.lpv import QuasiLPV
+
+    fr = _require_lugre(self)
+    m = self.mass
+    A0 = np.array([[0, 1, 0], [0, -(fr.sigma1 + fr.sigma2) / m, -fr.sigma0 / m], [0, 1, 0]], dtype=float)
+    A1 = np.zeros((3, 3))
+    A1[1, 2] = fr.sigma1 / m
+    A1[2, 2] = -1.0
+    B0 = np.array([[0], [1 / m], [0]], dtype=float)
+    return QuasiLPV(A0, B0, (A1,), (np.zeros((3, 1)),), (_theta_variable(fr, 1),), self.state_names,
+                    self.input_names, notes="exact for LuGre friction; theta = sigma0 |v| / g(v)")
+

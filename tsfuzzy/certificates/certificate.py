@@ -1,0 +1,222 @@
+"""The result of :func:`tsfuzzy.certify` and :func:`tsfuzzy.synthesize`, and its reports."""
+
+from __future__ import annotations
+
+import html
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Certificate", "CERTIFICATE_SCHEMA"]
+
+#: JSON schema of :meth:`Certificate.to_json` (draft 2020-12).
+CERTIFICATE_SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "tsfuzzy certificate",
+    "type": "object",
+    "required": ["schema_version", "kind", "verified", "status", "reasons", "relaxation", "solver",
+                 "tolerance", "margin", "verified_margin", "P", "gains", "scope", "region", "conditions"],
+    "properties": {
+        "schema_version": {"const": 1},
+        "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid"]},
+        "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
+        "status": {"enum": ["certified", "not certified", "solver inaccurate", "solver error"]},
+        "reasons": {"type": "array", "items": {"type": "string"}},
+        "relaxation": {"type": "object", "properties": {"name": {"type": "string"},
+                                                         "reference": {"type": "string"},
+                                                         "degree": {"type": "integer"}}},
+        "solver": {"type": "object", "properties": {"name": {"type": "string"}, "status": {"type": "string"},
+                                                     "group": {"type": "string"}, "seconds": {"type": "number"}}},
+        "tolerance": {"type": "number"},
+        "margin": {"type": ["number", "null"], "description": "solver's strictness margin t (scaled problem)"},
+        "verified_margin": {"type": ["number", "null"],
+                            "description": "smallest eigenvalue over all LMIs after diagonal equilibration"},
+        "decay_rate": {"type": ["number", "null"]},
+        "P": {"type": ["array", "null"], "items": {"type": "array", "items": {"type": "number"}}},
+        "gains": {"type": ["array", "null"]},
+        "scope": {"type": "string"},
+        "region": {"type": ["object", "null"]},
+        "region_of_attraction": {"type": ["object", "null"]},
+        "bounds": {"type": ["object", "null"]},
+        "input_bound": {"type": ["object", "null"]},
+        "scaling": {"type": ["object", "null"]},
+        "conditions": {"type": "array", "items": {"type": "object",
+                                                   "properties": {"lmi": {"type": "string"},
+                                                                  "margin": {"type": ["number", "null"]}}}},
+        "model": {"type": "object"},
+        "diagnosis": {"type": "array", "items": {"type": "string"}},
+    },
+}
+
+
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _mat(M):
+    return None if M is None else np.asarray(M, dtype=float).tolist()
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """A stability (or bounded-state) certificate and why it holds or does not.
+
+    Attributes
+    ----------
+    kind : {"quadratic-stability", "invariant-ellipsoid"}
+    verified : bool
+        True only when every LMI passed the independent numpy re-check in the
+        user's coordinates (:mod:`tsfuzzy.certificates.verify`).
+    status : str
+        "certified", "not certified", "solver inaccurate" or "solver error".
+    reasons : tuple of str
+        Why it is not certified (empty when it is), and caveats.
+    P : ndarray or None
+        V(x) = x^T P x, user coordinates.
+    gains : ndarray or None
+        The gains certified, (r, m, n).
+    margin : float or None
+        The solver's strictness margin t in the scaled problem (maximized).
+    verified_margin : float or None
+        The smallest equilibrated eigenvalue over every LMI in the re-check.
+    decay_rate : float or None
+        alpha with V' <= -2 alpha V.
+    region : dict or None
+        The box on which the TS model equals the plant (sector models).
+    scope : str
+        What the certificate is about: the plant on the region, or only the TS model.
+    region_of_attraction : dict or None
+        {"level": c, "extents": {state: half-width}}: {x^T P x <= c} lies in the region.
+    bounds : dict or None
+        Invariant-ellipsoid certificates: {"alpha", "outputs": {name: bound}, "extents": {state: half-width}}.
+    """
+
+    kind: str
+    verified: bool
+    status: str
+    reasons: tuple
+    relaxation: str
+    relaxation_reference: str
+    degree: int
+    solver: str
+    solver_status: str
+    solver_group: str
+    solve_seconds: float
+    tolerance: float
+    margin: float | None
+    verified_margin: float | None
+    P: np.ndarray | None
+    gains: np.ndarray | None
+    decay_rate: float | None
+    region: dict | None
+    scope: str
+    state_names: tuple
+    region_of_attraction: dict | None = None
+    bounds: dict | None = None
+    input_bound: dict | None = None
+    scaling: dict | None = None
+    conditions: tuple = ()
+    model: dict = field(default_factory=dict)
+    diagnosis: tuple = ()
+
+    def __bool__(self):
+        return self.verified
+
+    # --- machine-readable -----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "schema_version": 1,
+            "kind": self.kind,
+            "verified": bool(self.verified),
+            "status": self.status,
+            "reasons": list(self.reasons),
+            "relaxation": {"name": self.relaxation, "reference": self.relaxation_reference, "degree": self.degree},
+            "solver": {"name": self.solver, "status": self.solver_status, "group": self.solver_group,
+                       "seconds": float(self.solve_seconds)},
+            "tolerance": float(self.tolerance),
+            "margin": _num(self.margin),
+            "verified_margin": _num(self.verified_margin),
+            "decay_rate": _num(self.decay_rate),
+            "P": _mat(self.P),
+            "gains": _mat(self.gains),
+            "state_names": list(self.state_names),
+            "scope": self.scope,
+            "region": None if self.region is None else {k: list(v) for k, v in self.region.items()},
+            "region_of_attraction": self.region_of_attraction,
+            "bounds": self.bounds,
+            "input_bound": self.input_bound,
+            "scaling": self.scaling,
+            "conditions": [{"lmi": lab, "margin": _num(m)} for lab, m in self.conditions],
+            "model": self.model,
+            "diagnosis": list(self.diagnosis),
+        }
+
+    def to_json(self, indent: int = 2) -> str:
+        """JSON following :data:`CERTIFICATE_SCHEMA`."""
+        return json.dumps(self.to_dict(), indent=indent)
+
+    # --- for a reviewer ---------------------------------------------------------------------------
+    def _summary_rows(self):
+        rows = [("kind", self.kind), ("verdict", self.status + (" (verified)" if self.verified else "")),
+                ("relaxation", f"{self.relaxation} (degree {self.degree})" if self.relaxation == "polya"
+                 else self.relaxation),
+                ("solver", f"{self.solver}: {self.solver_status} ({self.solve_seconds * 1e3:.1f} ms)"),
+                ("tolerance of the re-check", f"{self.tolerance:g}"),
+                ("solver margin t", "-" if self.margin is None else f"{self.margin:.4g}"),
+                ("verified margin", "-" if self.verified_margin is None else f"{self.verified_margin:.4g}"),
+                ("scope", self.scope)]
+        if self.decay_rate is not None:
+            rows.append(("decay rate alpha (V' <= -2 alpha V)", f"{self.decay_rate:.4g} 1/s"))
+        if self.region is not None:
+            rows.append(("region", ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in self.region.items())))
+        if self.region_of_attraction:
+            ext = self.region_of_attraction["extents"]
+            rows.append(("region of attraction", f"x^T P x <= {self.region_of_attraction['level']:.4g}; "
+                         + ", ".join(f"|{k}| <= {v:.4g}" for k, v in ext.items())))
+        if self.bounds:
+            rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {self.bounds['alpha']:.4g}"))
+            for k, v in self.bounds["outputs"].items():
+                rows.append((f"certified bound on {k}", f"{v:.4g}"))
+        if self.input_bound:
+            rows.append(("input bound", f"max |u| on the ellipsoid {self.input_bound['achieved']:.4g} "
+                         f"(asked <= {self.input_bound['requested']:.4g})"))
+        return rows
+
+    def to_markdown(self) -> str:
+        lines = [f"## Certificate: {self.status.upper()}", ""]
+        lines += ["| item | value |", "|---|---|"]
+        lines += [f"| {a} | {b} |" for a, b in self._summary_rows()]
+        if self.reasons:
+            lines += ["", "**Reasons and caveats**", ""] + [f"- {r}" for r in self.reasons]
+        if self.diagnosis:
+            lines += ["", "**Per-rule diagnosis**", ""] + [f"- {d}" for d in self.diagnosis]
+        if self.conditions:
+            lines += ["", "**Re-checked LMIs** (margin = smallest eigenvalue of the equilibrated matrix; "
+                      f"pass when >= {self.tolerance:g})", "", "| LMI | margin |", "|---|---|"]
+            lines += [f"| {lab} | {m:.3e} |" for lab, m in self.conditions]
+        if self.P is not None:
+            lines += ["", "P (user coordinates, states " + ", ".join(self.state_names) + "):", "", "```",
+                      np.array2string(np.asarray(self.P), precision=5, max_line_width=120), "```"]
+        return "\n".join(lines) + "\n"
+
+    def to_html(self) -> str:
+        e = html.escape
+        rows = "".join(f"<tr><th>{e(a)}</th><td>{e(str(b))}</td></tr>" for a, b in self._summary_rows())
+        colour = "#1a7f37" if self.verified else "#b42318"
+        parts = [f"<section class='certificate'><h2 style='color:{colour}'>Certificate: {e(self.status)}</h2>",
+                 f"<table>{rows}</table>"]
+        if self.reasons:
+            parts.append("<h3>Reasons and caveats</h3><ul>" + "".join(f"<li>{e(r)}</li>" for r in self.reasons)
+                         + "</ul>")
+        if self.diagnosis:
+            parts.append("<h3>Per-rule diagnosis</h3><ul>" + "".join(f"<li>{e(d)}</li>" for d in self.diagnosis)
+                         + "</ul>")
+        if self.conditions:
+            parts.append("<h3>Re-checked LMIs</h3><table><tr><th>LMI</th><th>margin</th></tr>" +
+                         "".join(f"<tr><td>{e(l)}</td><td>{m:.3e}</td></tr>" for l, m in self.conditions) + "</table>")
+        parts.append("</section>")
+        return "".join(parts)

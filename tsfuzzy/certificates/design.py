@@ -1,0 +1,361 @@
+"""certify (check given gains) and synthesize (find gains), both re-verified in numpy.
+
+See :mod:`tsfuzzy.certificates.formulation` for the LMIs and
+:mod:`tsfuzzy.lmi.relaxations` for the relaxations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import check_finite_array
+from ..exceptions import ShapeError
+from ..lmi.relaxations import get_relaxation
+from ..lmi.scaling import balance
+from ..lmi.solvers import check_solver, solve
+from .certificate import Certificate
+from .formulation import Setup, build_problem, recheck, user_solution
+
+__all__ = ["certify", "synthesize", "Design"]
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """Synthesized gains and their certificate."""
+
+    gains: np.ndarray | None
+    certificate: Certificate
+    ts: object
+
+    @property
+    def verified(self) -> bool:
+        return self.certificate.verified
+
+
+def _output_vector(ts, output):
+    n = ts.n_states
+    if output is None:
+        output = ts.state_names[0]
+    if isinstance(output, str):
+        if output not in ts.state_names:
+            raise ShapeError(f"output {output!r} is not a state; states are {ts.state_names}")
+        c = np.zeros(n)
+        c[ts.state_names.index(output)] = 1.0
+        return output, c
+    c = check_finite_array("output", output).reshape(-1)
+    if c.shape != (n,):
+        raise ShapeError(f"output must be a state name or a vector of shape ({n},), found {c.shape}")
+    return "c x", c
+
+
+def _setup(ts, K, relaxation, degree):
+    rel = get_relaxation(relaxation)
+    if rel.name == "polya" and int(degree) < 0:
+        raise ValueError(f"polya degree must be >= 0, got {degree!r}")
+    common = not ts.has_memberships or (K is not None and K.shape[0] == 1)
+    pairs = ts.pairs if ts.has_memberships else tuple((i, j) for i in range(ts.n_rules) for j in range(i + 1, ts.n_rules))
+    E = W = None
+    if ts.E is not None:
+        E = ts.E
+        q = E.shape[1]
+        W = np.sqrt(q) * np.asarray(ts.w_max, dtype=float)
+        if np.any(W <= 0):
+            raise ShapeError("w_max must be > 0 for an invariant-ellipsoid certificate")
+    return Setup(ts.As, ts.Bs, K, common, pairs, ts.max_active if ts.has_memberships else ts.n_rules, rel,
+                 int(degree), E, W)
+
+
+def _check_gains(ts, gains):
+    K = check_finite_array("gains", np.asarray(gains, dtype=float))
+    if K.ndim == 2:
+        K = K[None]
+    if K.ndim != 3 or K.shape[1:] != (ts.n_inputs, ts.n_states) or K.shape[0] not in (1, ts.n_rules):
+        raise ShapeError(f"gains must have shape ({ts.n_rules}, {ts.n_inputs}, {ts.n_states}) or "
+                         f"({ts.n_inputs}, {ts.n_states}), found {np.shape(gains)}")
+    if K.shape[0] > 1 and not ts.has_memberships:
+        raise ShapeError("this TS model is a polytope without memberships: give one common gain (m, n)")
+    return K
+
+
+def _scope(ts):
+    if ts.kind == "sector" and ts.exact:
+        return "the plant, on the region where the sector model is exact"
+    if ts.kind == "local":
+        return ("the TS model only (a local model approximates the plant; max relative error "
+                f"{ts.info.get('approximation_error', float('nan')):.3g}): not a certificate for the plant")
+    if ts.exact:
+        return "the plant, as represented exactly by the given rules"
+    return "the TS model as given (rules, memberships and any disturbance bound)"
+
+
+def _roa(ts, P):
+    if not (ts.exact and ts.region):
+        return None, []
+    Pinv = np.linalg.inv(P)
+    notes, levels = [], []
+    for name, (lo, hi) in ts.region.items():
+        k = ts.state_names.index(name)
+        if not lo < 0 < hi:
+            notes.append(f"the region's {name} in [{lo:g}, {hi:g}] does not contain the equilibrium 0")
+            return {"level": 0.0, "extents": {}}, notes
+        levels.append(min(-lo, hi) ** 2 / Pinv[k, k])
+    c = float(min(levels))
+    ext = {name: float(np.sqrt(c * Pinv[k, k])) for k, name in enumerate(ts.state_names)}
+    return {"level": c, "extents": ext}, notes
+
+
+def _precheck(ts, K, synthesis):
+    """Necessary conditions: each rule's own closed loop (or pair) must be Hurwitz / stabilizable."""
+    reasons = []
+    diag = ts.diagnose()
+    for d in diag:
+        if not d.stabilizable:
+            modes = "; ".join(str(m) for m in d.uncontrollable)
+            reasons.append(
+                f"rule {d.index + 1} ({d.label}) has an uncontrollable mode that is not stable ({modes}): no gain "
+                "moves it, so V' cannot be negative along it and no quadratic certificate exists for any gains")
+    if not synthesis and not reasons:
+        for i, rule in enumerate(ts.rules):
+            Kj = K[0] if K.shape[0] == 1 else K[i]
+            lam = np.linalg.eigvals(rule.A - rule.B @ Kj)
+            if np.max(lam.real) >= -1e-12 * max(1.0, np.linalg.norm(rule.A)):
+                reasons.append(f"rule {i + 1} ({rule.label}) with its own gain has a closed-loop eigenvalue "
+                               f"{lam[np.argmax(lam.real)]:.3g} with real part >= 0: U_ii < 0 is impossible")
+    return reasons, tuple(d.summary() for d in diag)
+
+
+def _model_info(ts):
+    return {"kind": ts.kind, "rules": ts.n_rules, "exact": bool(ts.exact), "states": list(ts.state_names),
+            "labels": [r.label for r in ts.rules], "max_active": ts.max_active,
+            "disturbance": None if ts.E is None else {"E": np.asarray(ts.E).tolist(),
+                                                      "w_max": np.asarray(ts.w_max).tolist()},
+            "info": {k: v for k, v in ts.info.items() if isinstance(v, (int, float, str, dict, list))}}
+
+
+def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi, solver, tolerance, scale,
+         alphas, fallback_solver="SCS"):
+    solver = check_solver(solver)
+    synthesis = K is None
+    setup = _setup(ts, K, relaxation, degree)
+    if input_bound is not None and ts.n_inputs > 1:
+        raise ShapeError("input_bound is implemented for one input")
+    if x0 is not None:
+        x0 = check_finite_array("x0", x0).reshape(-1)
+        if x0.shape != (ts.n_states,):
+            raise ShapeError(f"x0 must have shape ({ts.n_states},), found {x0.shape}")
+    reasons, diagnosis = _precheck(ts, K, synthesis)
+    kind = "invariant-ellipsoid" if setup.ellipsoid else "quadratic-stability"
+    base = dict(kind=kind, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
+                degree=setup.degree, solver=solver, tolerance=tolerance, region=ts.region, scope=_scope(ts),
+                state_names=ts.state_names, model=_model_info(ts), diagnosis=diagnosis)
+    if reasons:
+        cert = Certificate(verified=False, status="not certified", reasons=tuple(reasons),
+                           solver_status="not run: a necessary condition fails", solver_group="not run",
+                           solve_seconds=0.0, margin=None, verified_margin=None, P=None,
+                           gains=None if K is None else K, decay_rate=None, **base)
+        return cert, None
+    scaling = balance(setup.As, setup.Bs, enabled=scale)
+    if input_bound is not None:
+        from ..lmi.scaling import Scaling
+        scaling = Scaling(scaling.state, np.ones_like(scaling.input))
+    name, c = _output_vector(ts, output)
+    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+
+    def attempt(alpha):
+        built.alpha.value = float(alpha)
+        outcome = solve(built.problem, solver)
+        if outcome.group == "inaccurate" and fallback_solver and fallback_solver.upper() != solver:
+            outcome = solve(built.problem, check_solver(fallback_solver))
+        if not outcome.has_solution or built.V.value is None:
+            return outcome, None
+        P, X, Kout, slacks = user_solution(setup, built)
+        if not np.all(np.isfinite(P)) or not np.all(np.isfinite(Kout)):
+            return outcome, None
+        passed, worst, rows = recheck(setup, P, Kout, slacks, alpha, tolerance, from_synthesis=synthesis)
+        t = None if built.t is None else float(built.t.value)
+        return outcome, dict(alpha=float(alpha), P=P, K=Kout, passed=passed, worst=worst, rows=rows, t=t,
+                             gamma=None if built.gamma is None else float(built.gamma.value))
+
+    best, last_outcome = None, None
+    if setup.ellipsoid:
+        rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
+        grid = alphas if alphas is not None else np.geomspace(1e-4 * rho, 2.0 * rho, 28)
+        for a in grid:
+            last_outcome, res = attempt(a)
+            if res and res["passed"]:
+                res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
+                if best is None or res["bound"] < best["bound"]:
+                    best, best_outcome = res, last_outcome
+        if best is not None and alphas is None:  # refine around the best grid point
+            lo, hi = best["alpha"] / 1.4, best["alpha"] * 1.4
+            for a in np.geomspace(lo, hi, 7):
+                outcome, res = attempt(a)
+                if res and res["passed"]:
+                    res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
+                    if res["bound"] < best["bound"]:
+                        best, best_outcome = res, outcome
+    elif decay_rate == "max":
+        outcome, res = attempt(0.0)
+        last_outcome = outcome
+        if res and res["passed"]:
+            best, best_outcome = res, outcome
+            lo, hi = 0.0, 1.0
+            while True:
+                o2, r2 = attempt(hi)
+                if r2 and r2["passed"]:
+                    best, best_outcome, lo = r2, o2, hi
+                    hi *= 4.0
+                    if hi > 1e8:
+                        break
+                else:
+                    break
+            for _ in range(30):
+                if hi - lo <= 1e-3 * max(hi, 1e-9):
+                    break
+                mid = (lo + hi) / 2
+                o2, r2 = attempt(mid)
+                if r2 and r2["passed"]:
+                    best, best_outcome, lo = r2, o2, mid
+                else:
+                    hi = mid
+    else:
+        alpha = 0.0 if decay_rate is None else float(decay_rate)
+        if alpha < 0 or not np.isfinite(alpha):
+            raise ValueError(f"decay_rate must be >= 0, 'max' or None, got {decay_rate!r}")
+        last_outcome, res = attempt(alpha)
+        if res:
+            best, best_outcome = res, last_outcome
+            if not res["passed"]:
+                best = dict(res)
+
+    if best is None or not best["passed"]:
+        out = last_outcome
+        if out.group == "inaccurate":
+            status, why = "solver inaccurate", f"the solver's answer is inaccurate ({out.solver_status})"
+        elif out.group == "error":
+            status, why = "solver error", f"the solver failed ({out.solver_status}: {out.message})"
+        else:
+            status = "not certified"
+            if best is not None and best.get("t") is not None and best["t"] <= 0:
+                why = (f"no strictly feasible point: the largest margin the solver found is t = {best['t']:.3g} <= 0 "
+                       f"for relaxation {setup.relaxation.name}")
+            elif best is not None:
+                why = (f"the solver's point fails the independent re-check (worst margin {best['worst']:.3g} "
+                       f"< tolerance {tolerance:g})")
+            else:
+                why = f"the LMIs are infeasible for relaxation {setup.relaxation.name} ({out.solver_status})"
+        cert = Certificate(verified=False, status=status, reasons=(why,), solver_status=out.solver_status,
+                           solver_group=out.group, solve_seconds=out.seconds,
+                           margin=None if best is None else best.get("t"),
+                           verified_margin=None if best is None else best.get("worst"),
+                           P=None if best is None else best["P"], gains=None if best is None else best["K"],
+                           decay_rate=None, conditions=() if best is None else tuple(best["rows"]), **base)
+        return cert, None
+
+    P, Kf = best["P"], best["K"]
+    notes = []
+    roa = None
+    bounds = None
+    if setup.ellipsoid:
+        Pinv = np.linalg.inv(P)
+        bounds = {"alpha": best["alpha"], "outputs": {name: best["bound"]},
+                  "extents": {s: float(np.sqrt(Pinv[k, k])) for k, s in enumerate(ts.state_names)}}
+        notes.append("every trajectory enters the ellipsoid x^T P x <= 1 and stays there, for any disturbance "
+                     "within its bound; outputs end within the bounds listed")
+    else:
+        roa, roa_notes = _roa(ts, P)
+        notes += roa_notes
+    ib = None
+    if input_bound is not None:
+        Pinv = np.linalg.inv(P)
+        level = 1.0 if setup.ellipsoid else (float(x0 @ P @ x0) if x0 is not None else
+                                              (float(phi) ** 2 * float(np.linalg.eigvalsh(P).max()) if phi else 1.0))
+        achieved = float(np.sqrt(level) * max(np.sqrt(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max()) for Kj in Kf))
+        ib = {"requested": float(input_bound), "achieved": achieved}
+        if achieved > float(input_bound) * (1 + 1e-6):
+            notes.append(f"the input bound is exceeded: {achieved:.4g} > {input_bound:g}")
+    verified = best["passed"] and (ib is None or ib["achieved"] <= float(input_bound) * (1 + 1e-6))
+    if ts.kind == "local":
+        notes.append("local TS model: this certificate holds for the TS model, not for the plant")
+    cert = Certificate(verified=verified, status="certified" if verified else "not certified",
+                       reasons=tuple(notes), solver_status=best_outcome.solver_status,
+                       solver_group=best_outcome.group, solve_seconds=best_outcome.seconds, margin=best["t"],
+                       verified_margin=best["worst"], P=P, gains=Kf,
+                       decay_rate=None if setup.ellipsoid else best["alpha"], region_of_attraction=roa,
+                       bounds=bounds, input_bound=ib, scaling=scaling.to_dict(), conditions=tuple(best["rows"]),
+                       **base)
+    return cert, Kf
+
+
+def certify(ts, gains, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=None, output=None,
+            input_bound=None, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
+            alphas=None) -> Certificate:
+    """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
+
+    Solves the LMIs of :mod:`tsfuzzy.certificates.formulation` with the
+    relaxation chosen, maximizing the strictness margin, then re-checks every
+    LMI in numpy in the user's coordinates; ``verified`` comes only from that
+    re-check. A TS model with a disturbance (``ts.E``) gets an
+    invariant-ellipsoid certificate with the smallest bound on ``output``.
+
+    Parameters
+    ----------
+    ts : TSModel
+    gains : array_like
+        (r, m, n) PDC gains, or (m, n) one common gain (u = -K x).
+    relaxation : {"wtg1996", "tanaka1998", "tuan2001", "liu-zhang2003", "polya"}
+    degree : int
+        Polya degree d (``relaxation="polya"``).
+    decay_rate : None, float or "max"
+        Require V' <= -2 alpha V, or find the largest alpha (bisection on the GEVP).
+    output : str or array, optional
+        Ellipsoid certificates: the output c x whose final value is bounded (default: the first state).
+    solver : str
+        A cvxpy SDP solver (default Clarabel). When it reports an inaccurate
+        answer the problem is solved again with SCS, and the certificate names
+        the solver whose answer it used; an inaccurate answer is never verified.
+    tolerance : float
+        Pass mark of the re-check (smallest eigenvalue of each equilibrated LMI).
+    scale : bool
+        Balance states and inputs before solving (reported in ``cert.scaling``).
+
+    Returns
+    -------
+    Certificate
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ts = tsf.TSModel.from_matrices([[[0, 1], [-1, -1]], [[0, 1], [-2, -1]]], [[[0], [1]]],
+    ...                                memberships=lambda x: np.stack([np.ones(x.shape[:-1]) / 2] * 2, -1))
+    >>> tsf.certify(ts, np.zeros((2, 1, 2))).verified
+    True
+    """
+    K = _check_gains(ts, gains)
+    cert, _ = _run(ts, K, relaxation=relaxation, degree=degree, decay_rate=decay_rate, output=output,
+                   input_bound=input_bound, x0=None, phi=None, solver=solver, tolerance=tolerance, scale=scale,
+                   alphas=alphas)
+    return cert
+
+
+def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=None, input_bound=None,
+               x0=None, phi=None, output=None, solver: str = "CLARABEL", tolerance: float = 1e-9,
+               scale: bool = True, alphas=None) -> Design:
+    """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
+
+    A TS model without memberships (a polytope) gets one common gain. With a
+    disturbance (``ts.E``) the gain minimizes the certified bound on
+    ``output`` over the invariant ellipsoid. ``input_bound`` mu adds
+    |u| <= mu: on the ellipsoid {x^T P x <= x0^T P x0} through x0 (or
+    ||x0|| <= phi) for stability designs, on the invariant ellipsoid for
+    disturbance designs.
+
+    Parameters are those of :func:`certify`, plus ``input_bound``, ``x0`` and
+    ``phi``. Returns a :class:`Design` (gains None when not certified).
+    """
+    cert, K = _run(ts, None, relaxation=relaxation, degree=degree, decay_rate=decay_rate, output=output,
+                   input_bound=input_bound, x0=x0, phi=phi, solver=solver, tolerance=tolerance, scale=scale,
+                   alphas=alphas)
+    return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

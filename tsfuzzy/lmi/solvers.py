@@ -1,0 +1,65 @@
+"""Solving an LMI problem through cvxpy; solver statuses mapped once, in groups."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import cvxpy as cp
+
+from ..exceptions import SolverNotInstalledError
+
+__all__ = ["SolveOutcome", "solve", "check_solver", "SOLUTION_PRESENT", "INACCURATE", "INFEASIBLE"]
+
+SOLUTION_PRESENT = frozenset({cp.OPTIMAL})
+INACCURATE = frozenset({cp.OPTIMAL_INACCURATE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED_INACCURATE})
+INFEASIBLE = frozenset({cp.INFEASIBLE, cp.UNBOUNDED})
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    """What the solver said: ``group`` is "solution", "inaccurate", "infeasible" or "error"."""
+
+    group: str
+    solver: str
+    solver_status: str
+    seconds: float
+    message: str = ""
+
+    @property
+    def has_solution(self) -> bool:
+        return self.group == "solution"
+
+
+def check_solver(solver: str) -> str:
+    """The solver's cvxpy name, or SolverNotInstalledError saying which are installed."""
+    name = str(solver).upper()
+    installed = cp.installed_solvers()
+    if name not in installed:
+        raise SolverNotInstalledError(
+            f"solver {solver!r} is not installed; installed SDP-capable solvers: "
+            f"{[s for s in installed if s in ('CLARABEL', 'SCS', 'MOSEK', 'CVXOPT', 'COPT', 'SDPA')]}. "
+            "Install it (e.g. pip install clarabel) or pass solver='CLARABEL'"
+        )
+    return name
+
+
+def solve(problem: cp.Problem, solver: str = "CLARABEL", **options) -> SolveOutcome:
+    """Solve ``problem``; never raises for a solver failure, it reports it in the outcome."""
+    name = check_solver(solver)
+    t0 = time.perf_counter()
+    try:
+        problem.solve(solver=name, **options)
+    except cp.error.SolverError as exc:
+        return SolveOutcome("error", name, "solver_error", time.perf_counter() - t0, str(exc))
+    dt = time.perf_counter() - t0
+    status = problem.status
+    if status in SOLUTION_PRESENT:
+        group = "solution"
+    elif status in INACCURATE:
+        group = "inaccurate"
+    elif status in INFEASIBLE:
+        group = "infeasible"
+    else:
+        group = "error"
+    return SolveOutcome(group, name, str(status), dt)

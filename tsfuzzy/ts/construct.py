@@ -1,0 +1,162 @@
+"""Building TS models from a quasi-LPV form: sector (exact) and local (approximate)."""
+
+from __future__ import annotations
+
+from itertools import product
+
+import numpy as np
+
+from ..exceptions import RegionError, ShapeError
+from .lpv import QuasiLPV, check_region
+from .model import Rule, TSModel
+
+__all__ = ["sector_model", "local_model"]
+
+
+def sector_model(lpv: QuasiLPV, region: dict) -> TSModel:
+    """The exact TS model of ``lpv`` on a box ``region`` (sector nonlinearity).
+
+    Each scheduling variable theta_k takes values in [lo_k, hi_k] over the
+    region (guaranteed bounds: see ``ts.info["theta_bounds"]``), so
+    theta_k = w_k0 lo_k + w_k1 hi_k with w_k0 = (hi_k - theta_k)/(hi_k - lo_k),
+    w_k1 = 1 - w_k0. The 2^p rules are the vertices, the memberships the
+    products of the w's. Inside the region the blend equals A(theta(x)) and
+    B(theta(x)) exactly; outside it the weights are clipped and the model is
+    only an approximation (the certificate reports the region).
+
+    References
+    ----------
+    K. Tanaka, H. O. Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, sec. 2.2.
+    """
+    if not isinstance(lpv, QuasiLPV):
+        raise TypeError(f"sector_model needs a QuasiLPV, got {type(lpv).__name__}")
+    region = check_region(region, lpv.state_names)
+    bounds, hows = [], {}
+    for s in lpv.scheduling:
+        lo, hi = s.range_over(region, lpv.state_names)
+        if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+            raise RegionError(f"bounds of {s.name!r} over the region are not finite: ({lo}, {hi})")
+        bounds.append((lo, hi))
+        hows[s.name] = {"lo": lo, "hi": hi, "how": s.how or ("Lipschitz-padded sampling" if s.lipschitz else "analytic")}
+    p = len(bounds)
+    vertices = list(product((0, 1), repeat=p))
+    rules = []
+    for vert in vertices:
+        theta = np.array([bounds[k][b] for k, b in enumerate(vert)])
+        A, B = lpv.matrices(theta)
+        label = ", ".join(f"{s.name}={'max' if b else 'min'}" for s, b in zip(lpv.scheduling, vert)) or "linear"
+        rules.append(Rule(A, B, label))
+
+    def memberships(x):
+        th = lpv.theta(x)
+        h = np.ones(th.shape[:-1] + (len(vertices),))
+        for k, (lo, hi) in enumerate(bounds):
+            w1 = np.clip((th[..., k] - lo) / (hi - lo), 0.0, 1.0) if hi > lo else np.full(th.shape[:-1], 0.5)
+            for j, vert in enumerate(vertices):
+                h[..., j] *= w1 if vert[k] else (1.0 - w1)
+        return h
+
+    return TSModel(rules, state_names=lpv.state_names, input_names=lpv.input_names, memberships=memberships,
+                   kind="sector", exact=True, region=region, E=lpv.E, w_max=lpv.w_max,
+                   info={"theta_bounds": hows, "lpv_notes": lpv.notes}, plant_lpv=lpv)
+
+
+def _triangular(c, grid):
+    """1-D triangular memberships on sorted centres ``grid`` (shoulders at the ends)."""
+    c = np.asarray(c, dtype=float)
+    r = len(grid)
+    mu = np.zeros(c.shape + (r,))
+    if r == 1:
+        mu[...] = 1.0
+        return mu
+    cc = np.clip(c, grid[0], grid[-1])
+    for j in range(r):
+        left = grid[j - 1] if j > 0 else None
+        right = grid[j + 1] if j < r - 1 else None
+        m = np.zeros(c.shape)
+        if left is not None:
+            m = np.where((cc >= left) & (cc <= grid[j]), (cc - left) / (grid[j] - left), m)
+        if right is not None:
+            m = np.where((cc >= grid[j]) & (cc <= right), (right - cc) / (right - grid[j]), m)
+        mu[..., j] = np.where(cc == grid[j], 1.0, m)
+    return mu
+
+
+def _gaussian(c, grid):
+    grid = np.asarray(grid, dtype=float)
+    width = np.min(np.diff(grid)) / 2 if len(grid) > 1 else 1.0
+    return np.exp(-0.5 * ((np.asarray(c, dtype=float)[..., None] - grid) / width) ** 2)
+
+
+def local_model(lpv: QuasiLPV, points: dict, membership: str = "triangular", *, samples: int = 401) -> TSModel:
+    """The seed's local TS model: rules frozen at operating points (seed eq. 13-15).
+
+    Rule j is A(theta(x_j)), B(theta(x_j)) at the grid point x_j of
+    ``points`` ({state: [values]}; the product grid). Memberships are
+    triangular (adjacent rules overlap, at most 2^d fire at once) or Gaussian
+    (all rules overlap), normalized (eq. 14). Such a model is not exact: the
+    largest relative error ||A(theta(x)) - sum_j h_j A_j|| / ||A(theta(x))||
+    over the grid's box is in ``ts.info["approximation_error"]`` and a
+    certificate for it holds for the TS model, not for the plant.
+    """
+    if membership not in ("triangular", "gaussian"):
+        raise ValueError(f"membership must be 'triangular' or 'gaussian', got {membership!r}")
+    if not isinstance(points, dict) or not points:
+        raise RegionError(f"points must be a dict {{state: [values]}}, got {points!r}")
+    names = list(points)
+    grids = []
+    for s in names:
+        if s not in lpv.state_names:
+            raise RegionError(f"points names state {s!r}; the states are {lpv.state_names}")
+        g = np.asarray(points[s], dtype=float)
+        if g.ndim != 1 or len(g) == 0 or not np.all(np.isfinite(g)) or np.any(np.diff(g) <= 0):
+            raise RegionError(f"points[{s!r}] must be finite and strictly increasing, got {points[s]!r}")
+        grids.append(g)
+    idx = [lpv.state_names.index(s) for s in names]
+    rules = []
+    combos = list(product(*[range(len(g)) for g in grids]))
+    for combo in combos:
+        x = np.zeros(lpv.n_states)
+        for k, j in zip(idx, combo):
+            x[k] = grids[idx.index(k)][j]
+        A, B = lpv.matrices(lpv.theta(x))
+        rules.append(Rule(A, B, ", ".join(f"{s}={grids[d][j]:g}" for d, (s, j) in enumerate(zip(names, combo)))))
+    mfun = _triangular if membership == "triangular" else _gaussian
+
+    def memberships(x):
+        x = np.asarray(x, dtype=float)
+        h = np.ones(x.shape[:-1] + (len(combos),))
+        per = [mfun(x[..., k], g) for k, g in zip(idx, grids)]
+        for j, combo in enumerate(combos):
+            for d, c in enumerate(combo):
+                h[..., j] *= per[d][..., c]
+        return h / np.sum(h, axis=-1, keepdims=True)
+
+    if membership == "triangular":
+        # rules fire together only inside one cell of the grid
+        pairs = set()
+        for i, a in enumerate(combos):
+            for j, b in enumerate(combos):
+                if i < j and all(abs(p - q) <= 1 for p, q in zip(a, b)):
+                    pairs.add((i, j))
+        pairs, s = sorted(pairs), min(len(combos), 2 ** len(names))
+    else:
+        pairs, s = None, len(combos)
+    region = {n: (float(g[0]), float(g[-1])) for n, g in zip(names, grids)}
+    ts = TSModel(rules, state_names=lpv.state_names, input_names=lpv.input_names, memberships=memberships,
+                 kind="local", exact=False, region=region, pairs=pairs, max_active=s, E=lpv.E, w_max=lpv.w_max,
+                 info={"membership": membership, "points": {k: list(map(float, v)) for k, v in points.items()}},
+                 plant_lpv=lpv)
+    # approximation error over the grid's box
+    axes = [np.linspace(g[0], g[-1], samples) for g in grids]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    X = np.zeros(mesh[0].shape + (lpv.n_states,))
+    for k, mgrid in zip(idx, mesh):
+        X[..., k] = mgrid
+    A_true, _ = lpv.matrices(lpv.theta(X))
+    A_ts, _ = ts.blended(X)
+    err = np.linalg.norm(A_true - A_ts, axis=(-2, -1)) / np.maximum(np.linalg.norm(A_true, axis=(-2, -1)), 1e-300)
+    ts.info["approximation_error"] = float(np.max(err))
+    ts.info["approximation_error_how"] = (f"max over a {samples}-point grid per premise of "
+                                          "||A(theta(x)) - sum h_j A_j||_F / ||A(theta(x))||_F")
+    return ts
