@@ -58,8 +58,8 @@ def _setup(ts, K, relaxation, degree):
     pairs = ts.pairs if ts.has_memberships else tuple((i, j) for i in range(ts.n_rules) for j in range(i + 1, ts.n_rules))
     E = W = None
     if ts.E is not None:
-        E = ts.E
-        q = E.shape[1]
+        E = ts.E_rules
+        q = E.shape[2]
         W = np.sqrt(q) * np.asarray(ts.w_max, dtype=float)
         if np.any(W <= 0):
             raise ShapeError("w_max must be > 0 for an invariant-ellipsoid certificate")
@@ -80,6 +80,9 @@ def _check_gains(ts, gains):
 
 
 def _scope(ts):
+    if ts.kind.startswith("friction-bounds"):
+        return ("the true plant (LuGre/Stribeck friction as a bounded disturbance and uncertainty, exact), "
+                "for trajectories that start with |sigma0 z| <= Fs")
     if ts.kind == "sector" and ts.exact:
         return "the plant, on the region where the sector model is exact"
     if ts.kind == "local":
@@ -110,8 +113,14 @@ def _precheck(ts, K, synthesis):
     """Necessary conditions: each rule's own closed loop (or pair) must be Hurwitz / stabilizable."""
     reasons = []
     diag = ts.diagnose()
+    autonomous = all(not np.any(r.B) for r in ts.rules)
     for d in diag:
-        if not d.stabilizable:
+        if autonomous:
+            worst = max(d.eigenvalues, key=lambda e: e.real)
+            if worst.real >= -1e-12 * max(1.0, np.linalg.norm(ts.rules[d.index].A)):
+                reasons.append(f"vertex {d.index + 1} ({d.label}) of the closed loop is not Hurwitz (eigenvalue "
+                               f"{worst:.3g}): no quadratic certificate exists for these gains")
+        elif not d.stabilizable:
             modes = "; ".join(str(m) for m in d.uncontrollable)
             reasons.append(
                 f"rule {d.index + 1} ({d.label}) has an uncontrollable mode that is not stable ({modes}): no gain "
@@ -162,6 +171,23 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         scaling = Scaling(scaling.state, np.ones_like(scaling.input))
     name, c = _output_vector(ts, output)
     built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+    if setup.ellipsoid and scale:
+        # the ellipsoid's size is set by the disturbance, not by A: one trial solve, then a scalar
+        # rescaling of the states so that the scaled ellipsoid is of unit size
+        rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
+        for a in ([alphas[len(alphas) // 2]] if alphas is not None else []) + list(np.geomspace(0.05, 2.0, 5) * rho):
+            built.alpha.value = float(a)
+            solve(built.problem, solver)  # any point will do here: it only sets the scaling
+            if built.V.value is not None:
+                dv = np.abs(np.diag(built.V.value))
+                if np.all(np.isfinite(dv)) and np.all(dv > 0):
+                    # per state: the trial ellipsoid's extent becomes 1 in the scaled coordinates
+                    kappa = np.sqrt(dv) if not setup.analysis else 1.0 / np.sqrt(dv)
+                    kappa = 2.0 ** np.round(np.log2(np.clip(kappa, 2.0**-40, 2.0**40)))
+                    from ..lmi.scaling import Scaling
+                    scaling = Scaling(scaling.state * kappa, scaling.input)
+                    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+                break
 
     def attempt(alpha):
         built.alpha.value = float(alpha)

@@ -36,7 +36,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..lmi.relaxations import Relaxation
-from ..lmi.scaling import Scaling
+from ..lmi.scaling import Scaling, balance
 from .verify import check_negative, definiteness_margin, project_psd
 
 __all__ = ["Setup", "blocks", "build_problem", "user_solution", "recheck"]
@@ -54,7 +54,7 @@ class Setup:
     max_active: int
     relaxation: Relaxation
     degree: int
-    E: np.ndarray | None = None
+    E: np.ndarray | None = None  # (r, n, q): one disturbance matrix per rule
     W: np.ndarray | None = None  # effective ellipsoid weight diag (q,)
 
     @property
@@ -94,12 +94,11 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat):
 
     if not setup.ellipsoid:
         return lambda i, j: _sym(core(i, j, 2 * alpha))
-    q = E.shape[1]
     Winv2 = np.diag(1.0 / setup.W**2)
-    cross = (V @ E) if setup.analysis else E
 
     def U(i, j):
         top = core(i, j, alpha)
+        cross = (V @ E[i]) if setup.analysis else E[i]
         return _sym(bmat([[top, cross], [cross.T, -alpha * Winv2]]))
 
     return U
@@ -119,7 +118,7 @@ class Built:
 
 
 def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
-                  phi=None, eps=1e-7) -> Built:
+                  phi=None, eps=1e-6) -> Built:
     """The cvxpy problem in scaled coordinates, with alpha as a parameter.
 
     Quadratic stability: maximize t with V <= rho I, V >= t I, every relaxation
@@ -131,13 +130,17 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     d, s = scaling.state, scaling.input
     As, Bs = scaling.rules(setup.As, setup.Bs)
     K = None if setup.K is None else setup.K / s[None, :, None] * d[None, None, :]
-    E = None if setup.E is None else setup.E / d[:, None]
+    # the disturbance is scaled too: w = W w~ with |w~| <= 1, so E~ = Ds^-1 E W and the weight is I
+    E = None if setup.E is None else setup.E / d[None, :, None] * setup.W[None, None, :]
     V = cp.Variable((n, n), symmetric=True, name="P" if setup.analysis else "X")
     n_gains = 1 if setup.common_gain else r
     Ms = [] if setup.analysis else [cp.Variable((m, n), name=f"M{j + 1}") for j in range(n_gains)]
     alpha = cp.Parameter(nonneg=True, name="alpha", value=0.0)
-    U = blocks(setup, As, Bs, K, E, V, Ms, alpha, cp.bmat)
-    size = n + (E.shape[1] if E is not None else 0)
+    scaled_setup = setup if setup.W is None else Setup(setup.As, setup.Bs, setup.K, setup.common_gain, setup.pairs,
+                                                        setup.max_active, setup.relaxation, setup.degree, setup.E,
+                                                        np.ones_like(setup.W))
+    U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, cp.bmat)
+    size = n + (E.shape[2] if E is not None else 0)
     slacks = {}
     cons = []
     for spec in setup.relaxation.slacks(r):
@@ -162,7 +165,9 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     else:
         gamma = cp.Variable(name="gamma")
         c = np.atleast_2d(np.asarray(output, dtype=float)) * d[None, :]
-        cons += [V >> eps * np.eye(n)]
+        # keep the ellipsoid from going flat (its optimum tends to), so that P = X^-1 stays well defined:
+        # in the scaled coordinates (unit extents after the trial solve) every semi-axis is >= 1e-4
+        cons += [V >> 1e-8 * np.eye(n)] if not setup.analysis else [V >> 1e-9 * np.eye(n), V << 1e6 * np.eye(n)]
         cons += [_sym(C) << -eps * np.eye(C.shape[0]) for _, C in conds]
         if setup.analysis:
             cons.append(_sym(cp.bmat([[gamma * np.eye(1), c], [c.T, V]])) >> 0)
@@ -187,7 +192,7 @@ def user_solution(setup: Setup, built: Built):
     d, s = built.scaling.state, built.scaling.input
     Vs = np.asarray(built.V.value, dtype=float)
     Vs = (Vs + Vs.T) / 2
-    q = 0 if setup.E is None else setup.E.shape[1]
+    q = 0 if setup.E is None else setup.E.shape[2]
     if setup.analysis:
         P = Vs / d[:, None] / d[None, :]
         T = np.concatenate([1.0 / d, np.ones(q)])
@@ -214,7 +219,7 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
     cone first, so the conditions checked are exactly those the relaxation's
     proof needs. Returns (passed, worst_margin, rows).
     """
-    q = 0 if setup.E is None else setup.E.shape[1]
+    q = 0 if setup.E is None else setup.E.shape[2]
     if from_synthesis:
         T = np.block([[P, np.zeros((setup.n, q))], [np.zeros((q, setup.n)), np.eye(q)]]) if q else P
         slacks = {k: T @ v @ T for k, v in slacks.items()}
@@ -227,7 +232,11 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
     U = blocks(check, check.As, check.Bs, check.K, check.E, P, None, alpha, np.block)
     conds = check.relaxation.conditions(U, slacks, check.r, check.pairs, check.max_active, check.degree,
                                         lambda rows: np.block(rows))
-    ok, worst, rows = check_negative(conds, tolerance)
-    pm = definiteness_margin(P)
+    # a second, independent diagonal congruence: numpy's balancing of the user's rules
+    # (x = D x~, and w = W w~ for the disturbance); either equilibration may prove definiteness
+    d = balance(setup.As, setup.Bs).state
+    t = np.concatenate([d, setup.W]) if setup.E is not None else d
+    ok, worst, rows = check_negative(conds, tolerance, congruence=t)
+    pm = definiteness_margin(P, d)
     rows = [("P > 0", pm)] + rows
     return ok and pm >= tolerance, min(worst, pm), rows

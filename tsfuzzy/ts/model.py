@@ -49,7 +49,7 @@ class RuleDiagnosis:
 
     def summary(self) -> str:
         eig = ", ".join(f"{e.real:.3g}" + (f"{e.imag:+.3g}j" if abs(e.imag) > 1e-12 else "") for e in self.eigenvalues)
-        s = f"rule {self.index} ({self.label}): eigenvalues [{eig}]; "
+        s = f"rule {self.index + 1} ({self.label}): eigenvalues [{eig}]; "
         if not self.uncontrollable:
             return s + "controllable"
         modes = "; ".join(str(m) for m in self.uncontrollable)
@@ -142,6 +142,7 @@ class TSModel:
         m = rules[0].B.shape[1]
         self.rules = tuple(Rule(check_matrix(f"A_{j + 1}", r.A, (n, n)), check_matrix(f"B_{j + 1}", r.B, (n, m)),
                                 r.label or f"rule {j + 1}") for j, r in enumerate(rules))
+        r = len(self.rules)
         self.state_names = tuple(state_names or [f"x{k + 1}" for k in range(n)])
         self.input_names = tuple(input_names or [f"u{k + 1}" for k in range(m)])
         if len(self.state_names) != n:
@@ -150,15 +151,19 @@ class TSModel:
         self.kind = kind
         self.exact = exact
         self.region = region
-        r = len(self.rules)
         self.pairs = tuple(pairs) if pairs is not None else tuple(combinations(range(r), 2))
         self.max_active = int(max_active) if max_active is not None else r
         if E is not None:
-            E = check_matrix("E", np.asarray(E, dtype=float).reshape(n, -1), (n, None))
-            w_max = np.broadcast_to(np.asarray(w_max, dtype=float), (E.shape[1],)).copy()
+            E = np.asarray(E, dtype=float)
+            if E.ndim == 3:
+                E = check_matrix("E", E, (r, n, None))  # one disturbance matrix per rule
+            else:
+                E = check_matrix("E", E.reshape(n, -1), (n, None))
+            w_max = np.broadcast_to(np.asarray(w_max, dtype=float), (E.shape[-1],)).copy()
             if not np.all(np.isfinite(w_max)) or np.any(w_max < 0):
                 raise ShapeError(f"w_max must be finite and >= 0, got {w_max}")
         self.E, self.w_max = E, w_max
+        self.E_rules = None if E is None else np.broadcast_to(E, (r, n, E.shape[-1])).copy()
         self.info = dict(info or {})
         self.lpv = plant_lpv
 
