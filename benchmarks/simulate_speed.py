@@ -81,21 +81,21 @@ def main():
         t_eval = np.linspace(0, c["t"], 2001)
         f, y0 = c["rhs"]()
         ref = radau(f, y0, t_eval, 1e-11, np.array(c["atol"](1e-11)))
-        t_ours, sim = best_of(lambda: tsf.simulate(c["plant"](), c["ctrl"](), c["t"], reference=c["xd"], n_points=2001))
-        err_ours = float(np.max(np.abs(sim.state("x") - ref)))
-        chosen = None
+        base = {}
         for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
             y = radau(f, y0, t_eval, rtol, np.array(c["atol"](rtol)))
-            err = float(np.max(np.abs(y - ref)))
-            if err <= err_ours:
-                chosen = (rtol, err)
-                break
-        rtol, err_base = chosen if chosen else (1e-9, err)
-        t_base, _ = best_of(lambda: radau(f, y0, t_eval, rtol, np.array(c["atol"](rtol))))
-        rows.append((name, t_ours, err_ours, t_base, rtol, err_base, t_base / t_ours))
-    print(f"{'case':34s} {'tsfuzzy s':>10s} {'err m':>9s} {'Radau s':>9s} {'Radau rtol':>10s} {'err m':>9s} {'speed-up':>8s}")
+            base[rtol] = float(np.max(np.abs(y - ref)))
+        for ours in (1e-6, 1e-7, 1e-8):
+            t_ours, sim = best_of(lambda: tsf.simulate(c["plant"](), c["ctrl"](), c["t"], reference=c["xd"],
+                                                       n_points=2001, rtol=ours))
+            err_ours = float(np.max(np.abs(sim.state("x") - ref)))
+            rtol = next((r for r, e in base.items() if e <= err_ours), 1e-9)
+            t_base, _ = best_of(lambda: radau(f, y0, t_eval, rtol, np.array(c["atol"](rtol))))
+            rows.append((name, ours, t_ours, err_ours, t_base, rtol, base[rtol], t_base / t_ours))
+    print(f"{'case':32s} {'rtol':>6s} {'tsfuzzy s':>10s} {'err m':>9s} {'Radau s':>9s} {'Radau rtol':>10s} "
+          f"{'err m':>9s} {'speed-up':>8s}")
     for r in rows:
-        print(f"{r[0]:34s} {r[1]:10.3f} {r[2]:9.2e} {r[3]:9.3f} {r[4]:10.0e} {r[5]:9.2e} {r[6]:8.1f}")
+        print(f"{r[0]:32s} {r[1]:6.0e} {r[2]:10.4f} {r[3]:9.2e} {r[4]:9.3f} {r[5]:10.0e} {r[6]:9.2e} {r[7]:8.1f}")
 
     plant = tsf.Servo.seed("lugre")
     X0 = np.zeros((1000, 4))

@@ -77,3 +77,25 @@ def test_bad_arguments_are_quoted():
         tsf.simulate(plant, None, 1.0, method="rk4")
     with pytest.raises(ValueError, match="t_final"):
         tsf.simulate(plant, None, -1.0)
+
+
+@pytest.mark.parametrize("friction", ["lugre", "stribeck"])
+def test_float_fast_path_equals_the_vector_path(friction):
+    """One trajectory with lsoda uses the float formulas; they must be the numpy ones."""
+    plant = tsf.Servo(tsf.Stribeck.seed(karnopp_velocity=1e-4) if friction == "stribeck" else tsf.LuGre.seed(),
+                      tsf.DCMotor.seed())
+    x = plant.equilibrium(0.0)
+    x[1] = 0.05
+    u = [12.0]
+    f = plant.scalar_dynamics()
+    np.testing.assert_allclose(f(0.0, list(x), u), plant.dynamics(0.0, x, u), rtol=1e-14)
+    pid = tsf.PID(1000.0, 0.3, 0.02, u_max=150.0, setpoint_rate=0.5).bind(plant)
+    xc = [0.3, 0.001, 0.002, 0.0]
+    ref = (0.01, 0.0, 0.0, 0.0)
+    u_s, r_s = pid.scalar_law()(0.0, list(x), xc, ref)
+    np.testing.assert_allclose(u_s, pid.output(0.0, x, np.array(xc), ref), rtol=1e-14)
+    np.testing.assert_allclose(r_s, pid.derivative(0.0, x, np.array(xc), ref), rtol=1e-14)
+    if friction == "lugre":
+        a = tsf.simulate(plant, tsf.PID(1000.0, 0.3, 0.02), 0.5, reference=0.02, rtol=1e-9, n_points=51)
+        b = tsf.simulate(plant, tsf.PID(1000.0, 0.3, 0.02), 0.5, reference=0.02, rtol=1e-9, n_points=51, fast=False)
+        np.testing.assert_allclose(a.x, b.x, rtol=1e-6, atol=1e-9)

@@ -37,6 +37,10 @@ class Controller:
     def derivative(self, t, x, xc, ref):
         return np.zeros(np.shape(x)[:-1] + (self.n_states,))
 
+    def scalar_law(self):
+        """A float-only ``f(t, x, xc, ref) -> (u_list, xc_rates_list)``, or None (use the vector path)."""
+        return None
+
 
 class Feedback(Controller):
     """Any static law u = law(t, x, r) given as a vectorized callable returning (..., m)."""
@@ -76,3 +80,16 @@ class StateFeedback(Controller):
 
     def output(self, t, x, xc, ref):
         return -np.einsum("mn,...n->...m", self.K, self.error(x, ref[0]))
+
+    def scalar_law(self):
+        if type(self) is not StateFeedback:
+            return None
+        K = self.K.tolist()
+        k = self.plant.index(self.plant.position_state)
+
+        def f(t, x, xc, ref):
+            e = list(x)
+            e[k] -= ref[0]
+            return [-sum(a * b for a, b in zip(row, e)) for row in K], []
+
+        return f

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._backend import NUMPY, SCALAR
 from .._validation import check_parameter
 from .base import Controller
 
@@ -84,29 +85,42 @@ class PID(Controller):
         start = y0 if (self.setpoint_rate or self.setpoint_filter) else r0
         return np.stack([np.zeros_like(y0), y0, start, start], axis=-1)
 
-    def _parts(self, x, xc, ref):
-        y = np.asarray(x)[..., self._iy]
-        r = np.asarray(ref[0], dtype=float)
-        r_ramp = xc[..., 2] if self.setpoint_rate else r
-        r_s = xc[..., 3] if self.setpoint_filter else r_ramp
+    def _law(self, y, xc, r, xp):
+        """(u, [I', yf', r_ramp', r_filtered']) from the measurement, controller states and setpoint."""
+        I, yf, rr, rf = xc
+        r_ramp = rr if self.setpoint_rate else r
+        r_s = rf if self.setpoint_filter else r_ramp
         e = r_s - y
-        D = -self.kp * self.N * (y - xc[..., 1]) if self.Td > 0 else 0.0 * y
-        v = self.kp * e + xc[..., 0] + D
-        u = v if self.u_max is None else np.clip(v, -self.u_max, self.u_max)
-        return y, r, r_ramp, e, v, u
-
-    def output(self, t, x, xc, ref):
-        return self._parts(x, xc, ref)[-1][..., None]
-
-    def derivative(self, t, x, xc, ref):
-        y, r, r_ramp, e, v, u = self._parts(x, xc, ref)
+        D = -self.kp * self.N * (y - yf) if self.Td > 0 else 0.0 * y
+        v = self.kp * e + I + D
+        u = v if self.u_max is None else xp.clip(v, -self.u_max, self.u_max)
         dI = self.kp / self.Ti * e + (u - v) / self.Tt
-        dyf = self.N * (y - xc[..., 1]) / self.Td if self.Td > 0 else 0.0 * y
+        dyf = self.N * (y - yf) / self.Td if self.Td > 0 else 0.0 * y
         if self.setpoint_rate:
-            tau = 1e-3
-            rate = self.setpoint_rate
-            dramp = rate * np.clip((r - xc[..., 2]) / (rate * tau), -1.0, 1.0)
+            rate, tau = self.setpoint_rate, 1e-3  # a rate limiter with a 1 ms smoothing
+            dramp = rate * xp.clip((r - rr) / (rate * tau), -1.0, 1.0)
         else:
             dramp = 0.0 * y
-        dfilt = (r_ramp - xc[..., 3]) / self.setpoint_filter if self.setpoint_filter else 0.0 * y
-        return np.stack(np.broadcast_arrays(dI, dyf, dramp, dfilt), axis=-1)
+        dfilt = (r_ramp - rf) / self.setpoint_filter if self.setpoint_filter else 0.0 * y
+        return u, (dI, dyf, dramp, dfilt)
+
+    def _vector_law(self, x, xc, ref):
+        y = np.asarray(x)[..., self._iy]
+        return self._law(y, [xc[..., k] for k in range(4)], np.asarray(ref[0], dtype=float), NUMPY)
+
+    def output(self, t, x, xc, ref):
+        return self._vector_law(x, xc, ref)[0][..., None]
+
+    def derivative(self, t, x, xc, ref):
+        rates = self._vector_law(x, xc, ref)[1]
+        return np.stack(np.broadcast_arrays(*rates), axis=-1)
+
+    def scalar_law(self):
+        """Float-only ``f(t, x, xc, ref) -> ([u], [xc rates])`` for one fast trajectory."""
+        iy, law = self._iy, self._law
+
+        def f(t, x, xc, ref):
+            u, rates = law(x[iy], xc, ref[0], SCALAR)
+            return [u], list(rates)
+
+        return f

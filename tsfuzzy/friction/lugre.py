@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._backend import NUMPY
 from .._validation import check_parameter
 from .static import _validate_stribeck_parameters, stribeck_curve
 
@@ -87,13 +88,13 @@ class LuGre:
         base = dict(sigma0=1e5, sigma1=float(np.sqrt(1e5)), sigma2=0.4, Fc=1.0, Fs=1.5, vs=1e-3, delta=2.0)
         return cls(**{**base, **overrides})
 
-    def g(self, v):
+    def g(self, v, xp=NUMPY):
         """The Stribeck magnitude g(v) in N."""
-        return stribeck_curve(v, self.Fc, self.Fs, self.vs, self.delta)
+        return stribeck_curve(v, self.Fc, self.Fs, self.vs, self.delta, xp)
 
-    def theta(self, v):
+    def theta(self, v, xp=NUMPY):
         """The scheduling variable theta = sigma0 |v| / g(v), in 1/s."""
-        return self.sigma0 * np.abs(v) / self.g(v)
+        return self.sigma0 * xp.abs(v) / self.g(v, xp)
 
     def theta_slope(self, v):
         """d theta / dv."""
@@ -111,13 +112,13 @@ class LuGre:
         slope = self.sigma0 * np.sign(v) * (1.0 / g - av * dg_dav / g**2)
         return theta, slope
 
-    def internal_rate(self, v, z):
+    def internal_rate(self, v, z, xp=NUMPY):
         """dz/dt = v - sigma0 |v| z / g(v)."""
-        return v - self.theta(v) * z
+        return v - self.theta(v, xp) * z
 
-    def force(self, v, z, applied=None):
+    def force(self, v, z, applied=None, xp=NUMPY):
         """F = sigma0 z + sigma1 dz/dt + sigma2 v, in N."""
-        return self.sigma0 * z + self.sigma1 * self.internal_rate(v, z) + self.sigma2 * v
+        return self.sigma0 * z + self.sigma1 * self.internal_rate(v, z, xp) + self.sigma2 * v
 
     def steady_state_force(self, v):
         """Force at constant velocity: g(v) sgn(v) + sigma2 v (the Stribeck curve)."""

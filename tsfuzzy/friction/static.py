@@ -20,15 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._backend import NUMPY
 from .._validation import check_parameter
 from ..exceptions import ParameterError
 
 __all__ = ["CoulombViscous", "Stribeck", "stribeck_curve"]
 
 
-def stribeck_curve(v, Fc, Fs, vs, delta):
+def stribeck_curve(v, Fc, Fs, vs, delta, xp=NUMPY):
     """g(v) = Fc + (Fs - Fc) exp(-(|v| / vs)^delta), the Stribeck magnitude."""
-    return Fc + (Fs - Fc) * np.exp(-((np.abs(v) / vs) ** delta))
+    return Fc + (Fs - Fc) * xp.exp(-((xp.abs(v) / vs) ** delta))
 
 
 def stribeck_curve_slope(v, Fc, Fs, vs, delta):
@@ -48,13 +49,13 @@ class _StaticFriction:
     def _breakaway(self) -> float:
         raise NotImplementedError
 
-    def _sliding(self, v):
+    def _sliding(self, v, xp=NUMPY):
         raise NotImplementedError
 
     def _sliding_slope(self, v):
         raise NotImplementedError
 
-    def force(self, v, z=None, applied=None):
+    def force(self, v, z=None, applied=None, xp=NUMPY):
         """Friction force opposing the motion, in N.
 
         Parameters
@@ -66,8 +67,9 @@ class _StaticFriction:
         applied : array_like, optional
             The other forces on the body, needed only with ``karnopp_velocity``.
         """
-        v = np.asarray(v, dtype=float)
-        F = self._sliding(v)
+        if xp is NUMPY:
+            v = np.asarray(v, dtype=float)
+        F = self._sliding(v, xp)
         band = self.karnopp_velocity
         if band is None:
             return F
@@ -77,8 +79,8 @@ class _StaticFriction:
                 "pass applied=... (the plant does this itself)"
             )
         Fb = self._breakaway()
-        stick = np.clip(applied, -Fb, Fb)
-        return np.where(np.abs(v) < band, stick, F)
+        stick = xp.clip(applied, -Fb, Fb)
+        return xp.where(xp.abs(v) < band, stick, F)
 
     def force_slope(self, v, z=None):
         """dF/dv (the discontinuity at v = 0 left out)."""
@@ -129,8 +131,8 @@ class CoulombViscous(_StaticFriction):
     def _breakaway(self):
         return self.Fc
 
-    def _sliding(self, v):
-        return self.Fc * np.sign(v) + self.sigma2 * v
+    def _sliding(self, v, xp=NUMPY):
+        return self.Fc * xp.sign(v) + self.sigma2 * v
 
     def _sliding_slope(self, v):
         return self.sigma2 + 0.0 * v
@@ -177,15 +179,15 @@ class Stribeck(_StaticFriction):
         """Table 1 of the seed: Fc = 10 N, Fs = 15 N, vs = 1e-3 m/s, sigma2 = 4 N s/m, delta = 2."""
         return cls(**{"Fc": 10.0, "Fs": 15.0, "vs": 1e-3, "sigma2": 4.0, "delta": 2.0, **overrides})
 
-    def g(self, v):
+    def g(self, v, xp=NUMPY):
         """The Stribeck magnitude g(v) in N."""
-        return stribeck_curve(v, self.Fc, self.Fs, self.vs, self.delta)
+        return stribeck_curve(v, self.Fc, self.Fs, self.vs, self.delta, xp)
 
     def _breakaway(self):
         return self.Fs
 
-    def _sliding(self, v):
-        return self.g(v) * np.sign(v) + self.sigma2 * v
+    def _sliding(self, v, xp=NUMPY):
+        return self.g(v, xp) * xp.sign(v) + self.sigma2 * v
 
     def _sliding_slope(self, v):
         return stribeck_curve_slope(v, self.Fc, self.Fs, self.vs, self.delta) * np.sign(v) + self.sigma2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._backend import NUMPY, SCALAR
 from .._validation import check_parameter
 from ..friction.lugre import LuGre
 from ..friction.static import CoulombViscous, Stribeck
@@ -24,29 +25,62 @@ def _check_friction(friction, owner):
 
 
 class _FrictionPlant(Plant):
-    """Shared part: x' = v, m v' = force_in - F(v, z), z' = LuGre (if any)."""
+    """Shared part: x' = v, m v' = drive - F(v, z), z' = LuGre (if any).
+
+    The right-hand side is written once, component by component
+    (:meth:`_rates`), for numpy arrays (batches) and for plain floats
+    (:meth:`scalar_dynamics`, one fast trajectory).
+    """
+
 
     def __init__(self, friction, mass: float):
         self.friction = _check_friction(friction, type(self).__name__)
         self.mass = check_parameter("mass", mass, positive=True, owner=type(self).__name__)
         self.has_bristles = isinstance(friction, LuGre)
 
-    def _driving_force(self, x, u):
+    def _drive(self, comps, u0):
+        """The force pushing the load, from the state components and the first input."""
         raise NotImplementedError
+
+    def _friction(self, comps, u0, xp):
+        v = comps[1]
+        if self.has_bristles:
+            return self.friction.force(v, comps[-1], xp=xp)
+        applied = self._drive(comps, u0) if self.friction.karnopp_velocity is not None else None
+        return self.friction.force(v, applied=applied, xp=xp)
+
+    def _extra_rates(self, comps, u0):
+        return ()
+
+    def _rates(self, comps, u0, xp):
+        """(x', v', [i'], [z']) from the state components and the first input."""
+        v = comps[1]
+        F = self._friction(comps, u0, xp)
+        rates = [v, (self._drive(comps, u0) - F) / self.mass, *self._extra_rates(comps, u0)]
+        if self.has_bristles:
+            rates.append(self.friction.internal_rate(v, comps[-1], xp=xp))
+        return rates
+
+    def dynamics(self, t, x, u):
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        comps = [x[..., k] for k in range(self.n_states)]
+        rates = self._rates(comps, u[..., 0], NUMPY)
+        return np.stack(np.broadcast_arrays(*rates), axis=-1)
+
+    def scalar_dynamics(self):
+        """A float-only ``f(t, x_list, u_list) -> list`` (None for parameter batches)."""
+        if np.ndim(self.mass) or any(np.ndim(getattr(self.friction, a, 0.0)) for a in ("sigma0", "Fc", "Fs")):
+            return None
+        rates = self._rates
+        return lambda t, x, u: rates(x, u[0], SCALAR)
 
     def friction_force(self, x, u=None):
         x = np.asarray(x, dtype=float)
-        v = x[..., 1]
-        if self.has_bristles:
-            return self.friction.force(v, x[..., -1])
-        applied = None
-        if getattr(self.friction, "karnopp_velocity", None) is not None:
-            if u is None and self.input_drives_mass:
-                u = np.zeros(x.shape[:-1] + (1,))
-            applied = self._driving_force(x, u)
-        return self.friction.force(v, applied=applied)
-
-    input_drives_mass = False
+        if u is None:
+            u = np.zeros(x.shape[:-1] + (1,))
+        comps = [x[..., k] for k in range(self.n_states)]
+        return self._friction(comps, np.asarray(u, dtype=float)[..., 0], NUMPY)
 
     @property
     def state_scale(self):
@@ -54,11 +88,6 @@ class _FrictionPlant(Plant):
         scale = {"x": 1e-2, "v": 1e-2, "i": 1.0, "z": float(np.max(self.friction.Fs)) /
                  float(np.max(getattr(self.friction, "sigma0", 1.0)))}
         return np.array([scale[s] for s in self.state_names])
-
-    def _common(self, x, u):
-        F = self.friction_force(x, u)
-        acc = (self._driving_force(x, u) - F) / self.mass
-        return F, acc
 
 
 class Servo(_FrictionPlant):
@@ -101,30 +130,16 @@ class Servo(_FrictionPlant):
             raise ValueError(f"friction must be one of {sorted(table)}, got {friction!r}") from None
         return cls(fr, DCMotor.seed(), mass=mass)
 
-    def _driving_force(self, x, u):
-        return self.motor.Km * x[..., 2]
+    def _drive(self, comps, u0):
+        return self.motor.Km * comps[2]
+
+    def _extra_rates(self, comps, u0):
+        mo = self.motor
+        return (-mo.a * comps[1] - mo.b * comps[2] + mo.c * u0,)
 
     def quasi_lpv(self):
         """The exact quasi-LPV form (LuGre friction only); see :func:`_servo_quasi_lpv`."""
         return _servo_quasi_lpv(self)
-
-    def dynamics(self, t, x, u):
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        v, i = x[..., 1], x[..., 2]
-        mo, fr = self.motor, self.friction
-        out = np.empty(np.broadcast_shapes(x.shape, u.shape[:-1] + (1,), np.shape(self.mass) + (1,)))
-        if self.has_bristles:
-            z = x[..., 3]
-            dz = v - fr.theta(v) * z
-            F = fr.sigma0 * z + fr.sigma1 * dz + fr.sigma2 * v
-            out[..., 3] = dz
-        else:
-            F = self.friction_force(x, u)
-        out[..., 0] = v
-        out[..., 1] = (mo.Km * i - F) / self.mass
-        out[..., 2] = -mo.a * v - mo.b * i + mo.c * u[..., 0]
-        return out
 
     def jacobian(self, x, u):
         """Analytic (A, B) = (df/dx, df/du); sgn's jump at v = 0 is left out."""
@@ -162,29 +177,18 @@ class FrictionMass(_FrictionPlant):
     LuGre experiments (Canudas de Wit et al. 1995).
     """
 
-    input_drives_mass = True
 
     def __init__(self, friction, mass: float = 1.0):
         super().__init__(friction, mass)
         self.state_names = ("x", "v", "z") if self.has_bristles else ("x", "v")
         self.input_names = ("F",)
 
-    def _driving_force(self, x, u):
-        return np.asarray(u, dtype=float)[..., 0]
+    def _drive(self, comps, u0):
+        return u0
 
     def quasi_lpv(self):
         """The exact quasi-LPV form (LuGre friction only); see :func:`_mass_quasi_lpv`."""
         return _mass_quasi_lpv(self)
-
-    def dynamics(self, t, x, u):
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        v = x[..., 1]
-        _, acc = self._common(x, u)
-        cols = [v, acc]
-        if self.has_bristles:
-            cols.append(self.friction.internal_rate(v, x[..., 2]))
-        return np.stack(np.broadcast_arrays(*cols), axis=-1)
 
 
 def _theta_variable(fr: LuGre, v_index: int) -> "SchedulingVariable":

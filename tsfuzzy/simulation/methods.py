@@ -54,12 +54,15 @@ def _rk4(rhs, y0, t_grid, *, dt, max_abs, **_):
     return np.asarray(times), np.stack(states), None
 
 
-def _lsoda(rhs, y0, t_grid, *, rtol, atol, max_steps, **_):
+def _lsoda(rhs, y0, t_grid, *, rtol, atol, max_steps, scalar_rhs=None, **_):
     N, d = y0.shape
     band = dict(ml=d - 1, mu=d - 1) if N > 1 else {}
 
     def flat(t, y):
         return rhs(t, y.reshape(N, d)).ravel()
+
+    if scalar_rhs is not None and N == 1:
+        flat = scalar_rhs
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ODEintWarning)

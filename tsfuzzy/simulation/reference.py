@@ -22,6 +22,10 @@ class Reference:
     def __call__(self, t):
         return self.evaluate(t)[0]
 
+    def scalar(self):
+        """A float-only ``f(t)`` giving r and its first three derivatives, or None for a batch."""
+        return None
+
     @property
     def size(self) -> int | None:
         """Batch size of the setpoints, or None for a single one."""
@@ -45,6 +49,12 @@ class Constant(Reference):
         v = np.asarray(self.value)
         return None if v.ndim == 0 else v.shape[0]
 
+    def scalar(self):
+        if self.size is not None:
+            return None
+        out = (float(self.value), 0.0, 0.0, 0.0)
+        return lambda t: out
+
 
 @dataclass(frozen=True, eq=False)
 class Step(Reference):
@@ -64,6 +74,12 @@ class Step(Reference):
     def size(self):
         v = np.asarray(self.final)
         return None if v.ndim == 0 else v.shape[0]
+
+    def scalar(self):
+        if self.size is not None:
+            return None
+        before, after, t0 = (float(self.initial), 0.0, 0.0, 0.0), (float(self.final), 0.0, 0.0, 0.0), self.time
+        return lambda t: after if t >= t0 else before
 
 
 @dataclass(frozen=True, eq=False)

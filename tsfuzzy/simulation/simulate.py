@@ -23,7 +23,7 @@ def _batch_size(*sizes):
 def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference=0.0,
              method: str = "lsoda", dt: float | None = None, rtol: float = 1e-6,
              atol=None, n_points: int = 2001, max_abs: float = 1e8,
-             max_steps: int = 500_000) -> Simulation:
+             max_steps: int = 500_000, fast: bool = True) -> Simulation:
     """Simulate ``plant`` in closed loop with ``controller`` from 0 to ``t_final``.
 
     The controller's own states (integrators, filters, prefilters) are
@@ -55,6 +55,10 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
     max_abs : float
         Any state beyond this magnitude stops the run with a
         :class:`~tsfuzzy.SimulationError` naming the time and the state.
+    fast : bool
+        For one trajectory with "lsoda", evaluate the right-hand side with
+        plain floats when the plant, controller and reference offer it (the
+        same formulas, :mod:`tsfuzzy._backend`); about 10 times cheaper per call.
 
     Returns
     -------
@@ -106,6 +110,17 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
             return np.concatenate([dx, ctrl.derivative(t, x, xc, r)], axis=1)
         return dx
 
+    scalar_rhs = None
+    if fast and single and method == "lsoda":
+        parts = (getattr(plant, "scalar_dynamics", lambda: None)(), ctrl.scalar_law(), ref.scalar())
+        if all(p is not None for p in parts):
+            f_plant, law, r_of_t = parts
+
+            def scalar_rhs(t, y):
+                ys = y.tolist()
+                u, dxc = law(t, ys[:n], ys[n:], r_of_t(t))
+                return f_plant(t, ys[:n], u) + dxc
+
     if atol is None:
         scale = np.asarray(getattr(plant, "state_scale", np.ones(n)), dtype=float)
         atol = np.concatenate([rtol * scale, np.full(nc, 1e-3 * rtol)])
@@ -113,7 +128,7 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
     t_grid = np.linspace(0.0, t_final, n_points)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         t, Y, failure = integrate(method, rhs, y0, t_grid, dt=dt, rtol=rtol, atol=atol,
-                                  max_steps=max_steps, max_abs=max_abs)
+                                  max_steps=max_steps, max_abs=max_abs, scalar_rhs=scalar_rhs)
     _check_divergence(t, Y, names, max_abs, failure)
 
     x, xc = Y[..., :n], Y[..., n:]
