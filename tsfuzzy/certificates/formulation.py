@@ -78,8 +78,11 @@ def _sym(M):
     return (M + M.T) / 2
 
 
-def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat):
-    """U(i, j) for either cvxpy (V, Ms variables) or numpy (values); V = P (analysis) or X (synthesis)."""
+def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
+    """U(i, j) for either cvxpy (V, Ms variables) or numpy (values); V = P (analysis) or X (synthesis).
+
+    ``G[i][j]`` may give the closed-loop matrices directly (cvxpy parameters in a sweep).
+    """
     n = setup.n
 
     def jj(j):
@@ -87,8 +90,8 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat):
 
     def core(i, j, rate):
         if setup.analysis:
-            G = As[i] - Bs[i] @ K[jj(j)]
-            return G.T @ V + V @ G + rate * V
+            Gij = G[i][jj(j)] if G is not None else As[i] - Bs[i] @ K[jj(j)]
+            return Gij.T @ V + V @ Gij + rate * V
         AX = As[i] @ V - Bs[i] @ Ms[jj(j)]
         return AX + AX.T + rate * V
 
@@ -115,10 +118,25 @@ class Built:
     alpha: cp.Parameter
     scaled: tuple  # (As~, Bs~, K~, E~)
     scaling: Scaling
+    params: dict | None = None
+
+    def set_rules(self, setup: "Setup") -> None:
+        """Give a parametric problem the (scaled) rule data of ``setup``; the scaling stays fixed."""
+        d, s = self.scaling.state, self.scaling.input
+        As, Bs = self.scaling.rules(setup.As, setup.Bs)
+        if "G" in self.params:
+            K = setup.K / s[None, :, None] * d[None, None, :]
+            for i, row in enumerate(self.params["G"]):
+                for j, P in enumerate(row):
+                    P.value = As[i] - Bs[i] @ K[j]
+        else:
+            for i in range(len(As)):
+                self.params["A"][i].value = As[i]
+                self.params["B"][i].value = Bs[i]
 
 
 def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
-                  phi=None, eps=1e-6) -> Built:
+                  phi=None, eps=1e-6, parametric: bool = False) -> Built:
     """The cvxpy problem in scaled coordinates, with alpha as a parameter.
 
     Quadratic stability: maximize t with V <= rho I, V >= t I, every relaxation
@@ -139,7 +157,18 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     scaled_setup = setup if setup.W is None else Setup(setup.As, setup.Bs, setup.K, setup.common_gain, setup.pairs,
                                                         setup.max_active, setup.relaxation, setup.degree, setup.E,
                                                         np.ones_like(setup.W))
-    U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, cp.bmat)
+    G = None
+    params = None
+    if parametric:
+        if setup.analysis:
+            nK = 1 if setup.common_gain else r
+            G = [[cp.Parameter((n, n), name=f"G{i}{j}") for j in range(nK)] for i in range(r)]
+            params = {"G": G}
+        else:
+            As = [cp.Parameter((n, n), name=f"A{i}") for i in range(r)]
+            Bs = [cp.Parameter((n, m), name=f"B{i}") for i in range(r)]
+            params = {"A": As, "B": Bs}
+    U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, cp.bmat, G=G)
     size = n + (E.shape[2] if E is not None else 0)
     slacks = {}
     cons = []
@@ -184,7 +213,11 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
         elif phi is not None:
             # ||x0|| <= phi implies ||x0~|| <= phi / min(d); X~ >= that^2 I puts the ball in the ellipsoid
             cons.append(V >> (float(phi) / float(np.min(d))) ** 2 * np.eye(n))
-    return Built(cp.Problem(objective, cons), V, Ms, slacks, t, gamma, alpha, (As, Bs, K, E), scaling)
+    built = Built(cp.Problem(objective, cons), V, Ms, slacks, t, gamma, alpha, (As, Bs, K, E), scaling)
+    built.params = params
+    if parametric:
+        built.set_rules(setup)
+    return built
 
 
 def user_solution(setup: Setup, built: Built):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -31,10 +32,15 @@ class SolveOutcome:
         return self.group == "solution"
 
 
+@lru_cache(maxsize=1)
+def _installed() -> tuple[str, ...]:
+    return tuple(cp.installed_solvers())  # cvxpy probes every solver: 3 ms a call, so once
+
+
 def check_solver(solver: str) -> str:
     """The solver's cvxpy name, or SolverNotInstalledError saying which are installed."""
     name = str(solver).upper()
-    installed = cp.installed_solvers()
+    installed = _installed()
     if name not in installed:
         raise SolverNotInstalledError(
             f"solver {solver!r} is not installed; installed SDP-capable solvers: "
