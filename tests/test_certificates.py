@@ -136,3 +136,40 @@ def test_bad_input_is_named():
         tsf.certify(ts, np.zeros((3, 1, 2)))
     with pytest.raises(tsf.ShapeError, match="NaN"):
         tsf.certify(ts, np.full((2, 1, 2), np.nan))
+
+
+def test_direct_backend_agrees_with_cvxpy_and_a_second_solver(rng):
+    from tsfuzzy.certificates.sweep import feasibility_map
+
+    for rel in ("wtg1996", "tanaka1998", "liu-zhang2003", "polya"):
+        for a, b in ((-2.0, 2.0), (10.0, 0.2), (30.0, 0.9)):
+            ts = family(a, b)
+            K = placed_gains(ts)
+            c1 = tsf.certify(ts, K, rel, degree=2)
+            c2 = tsf.certify(ts, K, rel, degree=2, backend="direct")
+            if abs(c1.margin or 0) > 1e-4:
+                assert c1.verified == c2.verified, (rel, a, b)
+            if c2.verified:
+                assert c2.margin == pytest.approx(c1.margin, rel=1e-3, abs=1e-6)
+    # the feasibility map, point by point, against SCS through cvxpy
+    xs, ys = np.linspace(-10, 30, 5), np.linspace(0.2, 3, 4)
+    fmap = feasibility_map(family, xs, ys, "wtg1996", gains=placed_gains)
+    for i, a in enumerate(xs):
+        for j, b in enumerate(ys):
+            ts = family(a, b)
+            scs = tsf.certify(ts, placed_gains(ts), solver="SCS")
+            if abs(fmap.margins[i, j]) > 1e-3 or not np.isfinite(fmap.margins[i, j]):
+                assert fmap.verified[i, j] == scs.verified, (a, b)
+    assert fmap.verified.any() and not fmap.verified.all()
+
+
+def test_direct_backend_synthesis_and_ellipsoid():
+    ts = pendulum_two_rule_model()
+    d = tsf.synthesize(ts, decay_rate=0.5, input_bound=5000.0, x0=[np.radians(80.0), 0.0], backend="direct")
+    assert d.verified and d.certificate.input_bound["achieved"] <= 5000.0 * (1 + 1e-6)
+    a, W = 3.0, 0.6
+    e = tsf.TSModel.from_matrices([[[-a]]], [[[1.0]]], E=[[1.0]], w_max=W)
+    cert = tsf.certify(e, np.zeros((1, 1)), backend="direct")
+    assert cert.verified and cert.bounds["outputs"]["x1"] == pytest.approx(W / a, rel=2e-2)
+    with pytest.raises(ValueError, match="Clarabel only"):
+        tsf.certify(e, np.zeros((1, 1)), backend="direct", solver="SCS")

@@ -26,6 +26,7 @@ from .gains import Gains, rulewise_lqr
 from .controllers.pdc import PDC
 from .certificates import CERTIFICATE_SCHEMA, Certificate, Design, certify, synthesize
 from .lmi import RELAXATIONS
+from .certificates.sweep import FeasibilityMap, feasibility_map
 
 __all__ = [
     "__version__",
@@ -35,7 +36,7 @@ __all__ = [
     "simulate", "Simulation", "Reference", "Constant", "Step",
     "QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "sector_model", "local_model",
     "Gains", "rulewise_lqr", "PDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
-    "RELAXATIONS",
+    "RELAXATIONS", "FeasibilityMap", "feasibility_map",
     "TsfuzzyError", "ParameterError", "ShapeError", "RegionError", "NotStabilizableError",
     "NoExactModelError", "SolverNotInstalledError", "UnknownRelaxationError", "SimulationError",
     "DesignFileError",

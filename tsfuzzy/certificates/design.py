@@ -14,7 +14,7 @@ from .._validation import check_finite_array
 from ..exceptions import ShapeError
 from ..lmi.relaxations import get_relaxation
 from ..lmi.scaling import balance
-from ..lmi.solvers import check_solver, solve
+from ..lmi.solvers import check_solver
 from .certificate import Certificate
 from .formulation import Setup, build_problem, recheck, user_solution
 
@@ -144,8 +144,12 @@ def _model_info(ts):
 
 
 def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi, solver, tolerance, scale,
-         alphas, fallback_solver="SCS"):
+         alphas, fallback_solver="SCS", backend="cvxpy"):
+    if backend not in ("cvxpy", "direct"):
+        raise ValueError(f"backend must be 'cvxpy' or 'direct', got {backend!r}")
     solver = check_solver(solver)
+    if backend == "direct" and solver != "CLARABEL":
+        raise ValueError(f"backend='direct' solves with Clarabel only, got solver={solver!r}")
     synthesis = K is None
     setup = _setup(ts, K, relaxation, degree)
     if input_bound is not None and ts.n_inputs > 1:
@@ -170,14 +174,14 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         from ..lmi.scaling import Scaling
         scaling = Scaling(scaling.state, np.ones_like(scaling.input))
     name, c = _output_vector(ts, output)
-    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi, backend=backend)
     if setup.ellipsoid and scale:
         # the ellipsoid's size is set by the disturbance, not by A: one trial solve, then a scalar
         # rescaling of the states so that the scaled ellipsoid is of unit size
         rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
         for a in ([alphas[len(alphas) // 2]] if alphas is not None else []) + list(np.geomspace(0.05, 2.0, 5) * rho):
             built.alpha.value = float(a)
-            solve(built.problem, solver)  # any point will do here: it only sets the scaling
+            built.solve(solver)  # any point will do here: it only sets the scaling
             if built.V.value is not None:
                 dv = np.abs(np.diag(built.V.value))
                 if np.all(np.isfinite(dv)) and np.all(dv > 0):
@@ -186,14 +190,27 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                     kappa = 2.0 ** np.round(np.log2(np.clip(kappa, 2.0**-40, 2.0**40)))
                     from ..lmi.scaling import Scaling
                     scaling = Scaling(scaling.state * kappa, scaling.input)
-                    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+                    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
+                                          backend=backend)
                 break
 
     def attempt(alpha):
         built.alpha.value = float(alpha)
-        outcome = solve(built.problem, solver)
+        outcome = built.solve(solver)
         if outcome.group == "inaccurate" and fallback_solver and fallback_solver.upper() != solver:
-            outcome = solve(built.problem, check_solver(fallback_solver))
+            if built.problem is None:  # the direct backend: rebuild in cvxpy for the second solver
+                fb = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+                fb.alpha.value = float(alpha)
+                outcome = fb.solve(check_solver(fallback_solver))
+                built_now = fb
+            else:
+                outcome = built.solve(check_solver(fallback_solver))
+                built_now = built
+        else:
+            built_now = built
+        return _read(built_now, outcome, alpha)
+
+    def _read(built, outcome, alpha):
         if not outcome.has_solution or built.V.value is None:
             return outcome, None
         P, X, Kout, slacks = user_solution(setup, built)
@@ -317,7 +334,7 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
 
 def certify(ts, gains, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=None, output=None,
             input_bound=None, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
-            alphas=None) -> Certificate:
+            alphas=None, backend: str = "cvxpy") -> Certificate:
     """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
 
     Solves the LMIs of :mod:`tsfuzzy.certificates.formulation` with the
@@ -346,6 +363,10 @@ def certify(ts, gains, relaxation: str = "wtg1996", *, degree: int = 1, decay_ra
         Pass mark of the re-check (smallest eigenvalue of each equilibrated LMI).
     scale : bool
         Balance states and inputs before solving (reported in ``cert.scaling``).
+    backend : {"cvxpy", "direct"}
+        Build the problem with cvxpy (default), or compile it for Clarabel
+        directly (:mod:`tsfuzzy.lmi.direct`; much less overhead for small
+        LMIs). The numpy re-check is the same either way.
 
     Returns
     -------
@@ -362,13 +383,13 @@ def certify(ts, gains, relaxation: str = "wtg1996", *, degree: int = 1, decay_ra
     K = _check_gains(ts, gains)
     cert, _ = _run(ts, K, relaxation=relaxation, degree=degree, decay_rate=decay_rate, output=output,
                    input_bound=input_bound, x0=None, phi=None, solver=solver, tolerance=tolerance, scale=scale,
-                   alphas=alphas)
+                   alphas=alphas, backend=backend)
     return cert
 
 
 def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=None, input_bound=None,
                x0=None, phi=None, output=None, solver: str = "CLARABEL", tolerance: float = 1e-9,
-               scale: bool = True, alphas=None) -> Design:
+               scale: bool = True, alphas=None, backend: str = "cvxpy") -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -383,5 +404,5 @@ def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=N
     """
     cert, K = _run(ts, None, relaxation=relaxation, degree=degree, decay_rate=decay_rate, output=output,
                    input_bound=input_bound, x0=x0, phi=phi, solver=solver, tolerance=tolerance, scale=scale,
-                   alphas=alphas)
+                   alphas=alphas, backend=backend)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

@@ -35,7 +35,9 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
+from ..lmi.direct import Slot, VarSpec, bmat_any, solve_direct, transpose
 from ..lmi.relaxations import Relaxation
+from ..lmi.solvers import solve
 from ..lmi.scaling import Scaling, balance
 from .verify import check_negative, definiteness_margin, project_psd
 
@@ -75,7 +77,7 @@ class Setup:
 
 
 def _sym(M):
-    return (M + M.T) / 2
+    return (M + transpose(M)) / 2
 
 
 def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
@@ -91,9 +93,9 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
     def core(i, j, rate):
         if setup.analysis:
             Gij = G[i][jj(j)] if G is not None else As[i] - Bs[i] @ K[jj(j)]
-            return Gij.T @ V + V @ Gij + rate * V
+            return transpose(Gij) @ V + V @ Gij + rate * V
         AX = As[i] @ V - Bs[i] @ Ms[jj(j)]
-        return AX + AX.T + rate * V
+        return AX + transpose(AX) + rate * V
 
     if not setup.ellipsoid:
         return lambda i, j: _sym(core(i, j, 2 * alpha))
@@ -102,28 +104,57 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
     def U(i, j):
         top = core(i, j, alpha)
         cross = (V @ E[i]) if setup.analysis else E[i]
-        return _sym(bmat([[top, cross], [cross.T, -alpha * Winv2]]))
+        return _sym(bmat([[top, cross], [transpose(cross), -alpha * Winv2]]))
 
     return U
 
 
 @dataclass(eq=False)
 class Built:
-    problem: cp.Problem
-    V: cp.Variable
+    """An LMI problem ready to solve: cvxpy (``problem``) or direct Clarabel (``direct`` set).
+
+    Either way the decision variables are read through ``.value`` (V, Ms,
+    slacks, t, gamma) and alpha is set through ``alpha.value`` before
+    :meth:`solve`.
+    """
+
+    problem: cp.Problem | None
+    V: object
     Ms: list
     slacks: dict
-    t: cp.Variable | None
-    gamma: cp.Variable | None
-    alpha: cp.Parameter
+    t: object
+    gamma: object
+    alpha: object
     scaled: tuple  # (As~, Bs~, K~, E~)
     scaling: Scaling
     params: dict | None = None
+    direct: dict | None = None
+
+    def solve(self, solver: str = "CLARABEL"):
+        """Solve; returns a :class:`~tsfuzzy.lmi.solvers.SolveOutcome`."""
+        if self.direct is None:
+            return solve(self.problem, solver)
+        d = self.direct
+        values, outcome = solve_direct(d["specs"], lambda v: d["psd"](v, float(self.alpha.value)),
+                                       d["objective"])
+        self.V.value = values["V"]
+        for j, M in enumerate(self.Ms):
+            M.value = values[f"M{j}"]
+        for name, S in self.slacks.items():
+            S.value = values[name]
+        for slot, name in ((self.t, "t"), (self.gamma, "gamma")):
+            if slot is not None:
+                slot.value = float(np.asarray(values[name]).ravel()[0])
+        return outcome
 
     def set_rules(self, setup: "Setup") -> None:
         """Give a parametric problem the (scaled) rule data of ``setup``; the scaling stays fixed."""
         d, s = self.scaling.state, self.scaling.input
         As, Bs = self.scaling.rules(setup.As, setup.Bs)
+        if self.direct is not None:
+            K = None if setup.K is None else setup.K / s[None, :, None] * d[None, None, :]
+            self.direct["rules"] = (As, Bs, K)
+            return
         if "G" in self.params:
             K = setup.K / s[None, :, None] * d[None, None, :]
             for i, row in enumerate(self.params["G"]):
@@ -135,14 +166,69 @@ class Built:
                 self.params["B"][i].value = Bs[i]
 
 
-def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
-                  phi=None, eps=1e-6, parametric: bool = False) -> Built:
-    """The cvxpy problem in scaled coordinates, with alpha as a parameter.
+def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, output, input_bound, x0, phi, eps,
+           G=None):
+    """Every constraint as a matrix that must be PSD, and the objective to minimize; backend-agnostic.
 
     Quadratic stability: maximize t with V <= rho I, V >= t I, every relaxation
     matrix <= -t I (rho = 1, or larger to fit x0). Ellipsoid: minimize gamma
     >= c V^-1 c^T (analysis) or c X c^T (synthesis), every relaxation matrix
-    <= -eps I.
+    <= -eps I, and V not flat.
+    """
+    n, r = setup.n, setup.r
+    d, s = scaling.state, scaling.input
+    As, Bs, K = rules
+    I = np.eye(n)
+    scaled_setup = setup if setup.W is None else Setup(setup.As, setup.Bs, setup.K, setup.common_gain, setup.pairs,
+                                                        setup.max_active, setup.relaxation, setup.degree, setup.E,
+                                                        np.ones_like(setup.W))
+    U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, bmat, G=G)
+    psd = [S for spec in setup.relaxation.slacks(r) if spec.psd for S in [slacks[spec.name]]]
+    conds = setup.relaxation.conditions(U, slacks, r, setup.pairs, setup.max_active, setup.degree,
+                                        lambda rows: _sym(bmat(rows)))
+    if not setup.ellipsoid:
+        rho = 1.0
+        if x0 is not None:
+            x0s = np.asarray(x0, dtype=float) / d
+            rho = max(1.0, 4.0 * float(x0s @ x0s))
+        elif phi is not None:
+            rho = max(1.0, 4.0 * (float(phi) / float(np.min(d))) ** 2)
+        psd += [rho * I - V, V - t * I]
+        psd += [-C - t * np.eye(C.shape[-1]) for _, C in conds]  # every C is symmetric already
+        objective = -t
+    else:
+        c = np.atleast_2d(np.asarray(output, dtype=float)) * d[None, :]
+        # keep the ellipsoid from going flat (its optimum tends to), so that P = X^-1 stays well defined:
+        # in the scaled coordinates (unit extents after the trial solve) every semi-axis is >= 1e-4
+        psd += [V - 1e-8 * I] if not setup.analysis else [V - 1e-9 * I, 1e6 * I - V]
+        psd += [-C - eps * np.eye(C.shape[-1]) for _, C in conds]
+        if setup.analysis:
+            psd.append(_sym(bmat([[gamma * np.eye(1), c], [c.T, V]])))
+        else:
+            cV = c @ V
+            psd.append(_sym(bmat([[gamma * np.eye(1), cV], [transpose(cV), V]])))
+        objective = gamma
+    if input_bound is not None and not setup.analysis:
+        mu = float(input_bound) / s  # u = s u~ ; scalar input scaling when an input bound is set
+        for Mj in Ms:
+            psd.append(_sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2)]])))
+        if x0 is not None:
+            x0s = (np.asarray(x0, dtype=float) / d).reshape(-1, 1)
+            psd.append(_sym(bmat([[np.eye(1), x0s.T], [x0s, V]])))
+        elif phi is not None:
+            # ||x0|| <= phi implies ||x0~|| <= phi / min(d); X~ >= that^2 I puts the ball in the ellipsoid
+            psd.append(V - (float(phi) / float(np.min(d))) ** 2 * I)
+    return psd, objective
+
+
+def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
+                  phi=None, eps=1e-6, parametric: bool = False, backend: str = "cvxpy") -> Built:
+    """The LMI problem of :func:`_parts` in scaled coordinates, alpha settable before each solve.
+
+    ``backend="cvxpy"`` builds a cvxpy problem (alpha a parameter; with
+    ``parametric`` the rule data are parameters too, so a sweep compiles
+    once). ``backend="direct"`` compiles for Clarabel directly at each solve
+    (:mod:`tsfuzzy.lmi.direct`), skipping cvxpy's compile.
     """
     n, m, r = setup.n, setup.Bs.shape[2], setup.r
     d, s = scaling.state, scaling.input
@@ -150,71 +236,52 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     K = None if setup.K is None else setup.K / s[None, :, None] * d[None, None, :]
     # the disturbance is scaled too: w = W w~ with |w~| <= 1, so E~ = Ds^-1 E W and the weight is I
     E = None if setup.E is None else setup.E / d[None, :, None] * setup.W[None, None, :]
-    V = cp.Variable((n, n), symmetric=True, name="P" if setup.analysis else "X")
     n_gains = 1 if setup.common_gain else r
+    size = n + (E.shape[2] if E is not None else 0)
+    slack_specs = setup.relaxation.slacks(r)
+    opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps)
+    if backend == "direct":
+        specs = [VarSpec("V", (n, n), True)] + [VarSpec(f"M{j}", (m, n)) for j in range(n_gains)]
+        specs += [VarSpec(sp_.name, (size, size), sp_.kind == "sym") for sp_ in slack_specs]
+        specs.append(VarSpec("gamma" if setup.ellipsoid else "t", ()))
+        state = {"rules": (As, Bs, K)}
+
+        def psd(v, alpha):
+            Ms_ = [] if setup.analysis else [v[f"M{j}"] for j in range(n_gains)]
+            sl = {sp_.name: v[sp_.name] for sp_ in slack_specs}
+            mats, _ = _parts(setup, scaling, state["rules"], E, v["V"], Ms_, sl, v.get("t"), v.get("gamma"),
+                             alpha, bmat_any, **opts)
+            return mats
+
+        def objective(v):
+            return (v["gamma"] if setup.ellipsoid else -v["t"]).reshape(-1)
+
+        state.update(specs=specs, psd=psd, objective=objective)
+        built = Built(None, Slot(), [Slot() for _ in range(0 if setup.analysis else n_gains)],
+                      {sp_.name: Slot() for sp_ in slack_specs}, None if setup.ellipsoid else Slot(),
+                      Slot() if setup.ellipsoid else None, Slot(0.0), (As, Bs, K, E), scaling, direct=state)
+        if parametric:
+            built.set_rules(setup)
+        return built
+    V = cp.Variable((n, n), symmetric=True, name="P" if setup.analysis else "X")
     Ms = [] if setup.analysis else [cp.Variable((m, n), name=f"M{j + 1}") for j in range(n_gains)]
     alpha = cp.Parameter(nonneg=True, name="alpha", value=0.0)
-    scaled_setup = setup if setup.W is None else Setup(setup.As, setup.Bs, setup.K, setup.common_gain, setup.pairs,
-                                                        setup.max_active, setup.relaxation, setup.degree, setup.E,
-                                                        np.ones_like(setup.W))
-    G = None
-    params = None
+    G = params = None
     if parametric:
         if setup.analysis:
-            nK = 1 if setup.common_gain else r
-            G = [[cp.Parameter((n, n), name=f"G{i}{j}") for j in range(nK)] for i in range(r)]
+            G = [[cp.Parameter((n, n), name=f"G{i}{j}") for j in range(n_gains)] for i in range(r)]
             params = {"G": G}
         else:
             As = [cp.Parameter((n, n), name=f"A{i}") for i in range(r)]
             Bs = [cp.Parameter((n, m), name=f"B{i}") for i in range(r)]
             params = {"A": As, "B": Bs}
-    U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, cp.bmat, G=G)
-    size = n + (E.shape[2] if E is not None else 0)
-    slacks = {}
-    cons = []
-    for spec in setup.relaxation.slacks(r):
-        var = cp.Variable((size, size), symmetric=(spec.kind == "sym"), name=spec.name)
-        slacks[spec.name] = var
-        if spec.psd:
-            cons.append(var >> 0)
-    conds = setup.relaxation.conditions(U, slacks, r, setup.pairs, setup.max_active, setup.degree,
-                                        lambda rows: _sym(cp.bmat(rows)))
-    t = gamma = None
-    if not setup.ellipsoid:
-        t = cp.Variable(name="t")
-        rho = 1.0
-        if x0 is not None:
-            x0s = np.asarray(x0, dtype=float) / d
-            rho = max(1.0, 4.0 * float(x0s @ x0s))
-        elif phi is not None:
-            rho = max(1.0, 4.0 * (float(phi) / float(np.min(d))) ** 2)
-        cons += [V << rho * np.eye(n), V >> t * np.eye(n)]
-        cons += [_sym(C) << -t * np.eye(C.shape[0]) for _, C in conds]
-        objective = cp.Maximize(t)
-    else:
-        gamma = cp.Variable(name="gamma")
-        c = np.atleast_2d(np.asarray(output, dtype=float)) * d[None, :]
-        # keep the ellipsoid from going flat (its optimum tends to), so that P = X^-1 stays well defined:
-        # in the scaled coordinates (unit extents after the trial solve) every semi-axis is >= 1e-4
-        cons += [V >> 1e-8 * np.eye(n)] if not setup.analysis else [V >> 1e-9 * np.eye(n), V << 1e6 * np.eye(n)]
-        cons += [_sym(C) << -eps * np.eye(C.shape[0]) for _, C in conds]
-        if setup.analysis:
-            cons.append(_sym(cp.bmat([[gamma * np.eye(1), c], [c.T, V]])) >> 0)
-        else:
-            cons.append(_sym(cp.bmat([[gamma * np.eye(1), c @ V], [(c @ V).T, V]])) >> 0)
-        objective = cp.Minimize(gamma)
-    if input_bound is not None and not setup.analysis:
-        mu = float(input_bound) / s  # u = s u~ ; scalar input scaling when an input bound is set
-        for Mj in Ms:
-            cons.append(_sym(cp.bmat([[V, Mj.T], [Mj, np.diag(mu**2)]])) >> 0)
-        if x0 is not None:
-            x0s = (np.asarray(x0, dtype=float) / d).reshape(-1, 1)
-            cons.append(_sym(cp.bmat([[np.eye(1), x0s.T], [x0s, V]])) >> 0)
-        elif phi is not None:
-            # ||x0|| <= phi implies ||x0~|| <= phi / min(d); X~ >= that^2 I puts the ball in the ellipsoid
-            cons.append(V >> (float(phi) / float(np.min(d))) ** 2 * np.eye(n))
-    built = Built(cp.Problem(objective, cons), V, Ms, slacks, t, gamma, alpha, (As, Bs, K, E), scaling)
-    built.params = params
+    slacks = {sp_.name: cp.Variable((size, size), symmetric=(sp_.kind == "sym"), name=sp_.name)
+              for sp_ in slack_specs}
+    t = None if setup.ellipsoid else cp.Variable(name="t")
+    gamma = cp.Variable(name="gamma") if setup.ellipsoid else None
+    mats, objective = _parts(setup, scaling, (As, Bs, K), E, V, Ms, slacks, t, gamma, alpha, cp.bmat, G=G, **opts)
+    problem = cp.Problem(cp.Minimize(objective), [M >> 0 for M in mats])
+    built = Built(problem, V, Ms, slacks, t, gamma, alpha, (As, Bs, K, E), scaling, params=params)
     if parametric:
         built.set_rules(setup)
     return built

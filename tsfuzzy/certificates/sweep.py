@@ -1,9 +1,9 @@
 """Feasibility maps: one relaxation over a grid of a two-parameter family of TS models.
 
-The cvxpy problem is built and compiled once with the rule data as
-parameters (DPP) and the scaling of the first point; each grid point only
-sets the parameters, solves, and is re-checked in numpy exactly as
-:func:`tsfuzzy.certify` does. This is how the relaxed-PDC literature compares
+The problem is defined once with the scaling of the first point; each grid
+point sets the rule data, solves (Clarabel directly, or a cvxpy problem
+compiled once with the rule data as parameters), and is re-checked in numpy
+exactly as :func:`tsfuzzy.certify` does. This is how the relaxed-PDC literature compares
 its conditions (e.g. Tanaka, Ikeda and Wang 1998, Fig. 3-5).
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..lmi.scaling import balance
-from ..lmi.solvers import check_solver, solve
+from ..lmi.solvers import check_solver
 from .design import _check_gains, _setup
 from .formulation import build_problem, recheck, user_solution
 
@@ -51,7 +51,7 @@ class FeasibilityMap:
 
 
 def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, degree: int = 1,
-                    solver: str = "CLARABEL", tolerance: float = 1e-9) -> FeasibilityMap:
+                    solver: str = "CLARABEL", tolerance: float = 1e-9, backend: str = "direct") -> FeasibilityMap:
     """Certify (``gains`` given) or synthesize (``gains=None``) over the grid ``xs`` x ``ys``.
 
     Parameters
@@ -61,6 +61,9 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
     gains : callable, optional
         ``gains(ts) -> (r, m, n)`` for analysis maps (e.g. pole placement per rule).
     relaxation, degree, solver, tolerance : as in :func:`tsfuzzy.certify`.
+    backend : {"direct", "cvxpy"}
+        "direct" (default) compiles each point for Clarabel without cvxpy;
+        "cvxpy" compiles once with parameters and solves with ``solver``.
     """
     solver = check_solver(solver)
     xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
@@ -68,7 +71,9 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
     ts0 = family(xs[0], ys[0])
     setup0 = _setup(ts0, None if gains is None else _check_gains(ts0, gains(ts0)), relaxation, degree)
     scaling = balance(setup0.As, setup0.Bs)
-    built = build_problem(setup0, scaling, parametric=True)
+    if backend == "direct" and solver != "CLARABEL":
+        raise ValueError(f"backend='direct' solves with Clarabel only, got solver={solver!r}")
+    built = build_problem(setup0, scaling, parametric=True, backend=backend)
     verified = np.zeros((len(xs), len(ys)), dtype=bool)
     margins = np.full((len(xs), len(ys)), np.nan)
     for i, x in enumerate(xs):
@@ -76,7 +81,7 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
             ts = family(x, y)
             setup = _setup(ts, None if gains is None else _check_gains(ts, gains(ts)), relaxation, degree)
             built.set_rules(setup)
-            outcome = solve(built.problem, solver)
+            outcome = built.solve(solver)
             if not outcome.has_solution or built.V.value is None or built.t.value is None:
                 continue
             P, _, K, slacks = user_solution(setup, built)

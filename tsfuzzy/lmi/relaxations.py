@@ -23,6 +23,7 @@ from math import factorial
 from typing import Callable
 
 from ..exceptions import UnknownRelaxationError
+from .direct import transpose
 
 __all__ = ["Relaxation", "RELAXATIONS", "get_relaxation", "SlackSpec"]
 
@@ -119,10 +120,10 @@ def _liu_zhang_slacks(r):
 
 
 def _liu_zhang_conditions(U, S, r, pairs, s, degree, bmat):
-    X = lambda i, j: S[f"X{i}{j}"] if i <= j else S[f"X{j}{i}"].T
+    X = lambda i, j: S[f"X{i}{j}"] if i <= j else transpose(S[f"X{j}{i}"])
     conds = [(f"U_{i + 1}{i + 1} - X_{i + 1}{i + 1}", U(i, i) - X(i, i)) for i in range(r)]
     conds += [(f"U_{i + 1}{j + 1} + U_{j + 1}{i + 1} - X_{i + 1}{j + 1} - X_{i + 1}{j + 1}^T",
-               U(i, j) + U(j, i) - X(i, j) - X(i, j).T) for i in range(r) for j in range(i + 1, r)]
+               U(i, j) + U(j, i) - X(i, j) - transpose(X(i, j))) for i in range(r) for j in range(i + 1, r)]
     conds.append(("[X_ij] (block matrix)", bmat([[X(i, j) for j in range(r)] for i in range(r)])))
     return conds
 

@@ -10,11 +10,22 @@ import cvxpy as cp
 
 from ..exceptions import SolverNotInstalledError
 
-__all__ = ["SolveOutcome", "solve", "check_solver", "SOLUTION_PRESENT", "INACCURATE", "INFEASIBLE"]
+__all__ = ["SolveOutcome", "solve", "check_solver", "clarabel_group", "SOLUTION_PRESENT", "INACCURATE",
+           "INFEASIBLE"]
 
 SOLUTION_PRESENT = frozenset({cp.OPTIMAL})
 INACCURATE = frozenset({cp.OPTIMAL_INACCURATE, cp.INFEASIBLE_INACCURATE, cp.UNBOUNDED_INACCURATE})
 INFEASIBLE = frozenset({cp.INFEASIBLE, cp.UNBOUNDED})
+
+#: Clarabel's own statuses (the direct backend), in the same groups.
+_CLARABEL_GROUPS = {"Solved": "solution", "AlmostSolved": "inaccurate", "PrimalInfeasible": "infeasible",
+                    "DualInfeasible": "infeasible", "AlmostPrimalInfeasible": "inaccurate",
+                    "AlmostDualInfeasible": "inaccurate"}
+
+
+def clarabel_group(status: str) -> str:
+    """The group of a Clarabel status (anything unknown, e.g. MaxIterations, is an error)."""
+    return _CLARABEL_GROUPS.get(status, "error")
 
 
 @dataclass(frozen=True)
@@ -26,6 +37,7 @@ class SolveOutcome:
     solver_status: str
     seconds: float
     message: str = ""
+    solver_seconds: float | None = None  # the solver's own time (cvxpy's compile excluded)
 
     @property
     def has_solution(self) -> bool:
@@ -68,4 +80,6 @@ def solve(problem: cp.Problem, solver: str = "CLARABEL", **options) -> SolveOutc
         group = "infeasible"
     else:
         group = "error"
-    return SolveOutcome(group, name, str(status), dt)
+    stats = getattr(problem, "solver_stats", None)
+    own = getattr(stats, "solve_time", None) if stats is not None else None
+    return SolveOutcome(group, name, str(status), dt, solver_seconds=None if own is None else float(own))
