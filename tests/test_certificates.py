@@ -173,3 +173,16 @@ def test_direct_backend_synthesis_and_ellipsoid():
     assert cert.verified and cert.bounds["outputs"]["x1"] == pytest.approx(W / a, rel=2e-2)
     with pytest.raises(ValueError, match="Clarabel only"):
         tsf.certify(e, np.zeros((1, 1)), backend="direct", solver="SCS")
+
+
+def test_output_bound_holds_on_the_pendulum():
+    """|theta(t)| <= 90 deg from 80 deg with |F| <= 8000 N (for the TS model), checked on the nonlinear pendulum."""
+    ts = pendulum_two_rule_model()
+    x0 = [np.radians(80.0), 0.0]
+    lam = np.radians(90.0)
+    d = tsf.synthesize(ts, decay_rate=0.2, input_bound=8000.0, x0=x0, output_bound=("theta", lam))
+    assert d.verified and d.certificate.output_bound["achieved"] <= lam * (1 + 1e-6)
+    sim = tsf.simulate(inverted_pendulum(), tsf.PDC(ts, d.gains), 8.0, x0=x0, n_points=801)
+    assert np.max(np.abs(sim.state("theta"))) <= lam
+    with pytest.raises(ValueError, match="x0 or phi"):
+        tsf.synthesize(ts, output_bound=("theta", lam))

@@ -39,7 +39,8 @@ CERTIFICATE_SCHEMA = {
         "region": {"type": ["object", "null"]},
         "region_of_attraction": {"type": ["object", "null"]},
         "bounds": {"type": ["object", "null"]},
-        "input_bound": {"type": ["object", "null"]},
+        "input_bound": {"type": ["object", "null"], "description": "{requested, achieved}: max |u| on the ellipsoid"},
+        "output_bound": {"type": ["object", "null"], "description": "{output, requested, achieved}"},
         "scaling": {"type": ["object", "null"]},
         "conditions": {"type": "array", "items": {"type": "object",
                                                    "properties": {"lmi": {"type": "string"},
@@ -118,6 +119,7 @@ class Certificate:
     region_of_attraction: dict | None = None
     bounds: dict | None = None
     input_bound: dict | None = None
+    output_bound: dict | None = None
     scaling: dict | None = None
     conditions: tuple = ()
     model: dict = field(default_factory=dict)
@@ -149,6 +151,7 @@ class Certificate:
             "region_of_attraction": self.region_of_attraction,
             "bounds": self.bounds,
             "input_bound": self.input_bound,
+            "output_bound": self.output_bound,
             "scaling": self.scaling,
             "conditions": [{"lmi": lab, "margin": _num(m)} for lab, m in self.conditions],
             "model": self.model,
@@ -181,6 +184,9 @@ class Certificate:
             rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {self.bounds['alpha']:.4g}"))
             for k, v in self.bounds["outputs"].items():
                 rows.append((f"certified bound on {k}", f"{v:.4g}"))
+        if self.output_bound:
+            ob = self.output_bound
+            rows.append(("output bound", f"max |{ob['output']}| from x0 {ob['achieved']:.4g} (asked <= {ob['requested']:.4g})"))
         if self.input_bound:
             rows.append(("input bound", f"max |u| on the ellipsoid {self.input_bound['achieved']:.4g} "
                          f"(asked <= {self.input_bound['requested']:.4g})"))

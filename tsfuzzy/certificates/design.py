@@ -144,7 +144,7 @@ def _model_info(ts):
 
 
 def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi, solver, tolerance, scale,
-         alphas, fallback_solver="SCS", backend="cvxpy"):
+         alphas, fallback_solver="SCS", backend="cvxpy", output_bound=None):
     if backend not in ("cvxpy", "direct"):
         raise ValueError(f"backend must be 'cvxpy' or 'direct', got {backend!r}")
     solver = check_solver(solver)
@@ -174,7 +174,16 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         from ..lmi.scaling import Scaling
         scaling = Scaling(scaling.state, np.ones_like(scaling.input))
     name, c = _output_vector(ts, output)
-    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi, backend=backend)
+    ob = None
+    if output_bound is not None:
+        if synthesis is False or setup.ellipsoid:
+            raise ValueError("output_bound is a synthesis specification for stability designs")
+        if x0 is None and phi is None:
+            raise ValueError("output_bound needs x0 or phi: the bound holds on the ellipsoid through them")
+        ob_name, ob_c = _output_vector(ts, output_bound[0])
+        ob = (ob_c, float(output_bound[1]))
+    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi, backend=backend,
+                          output_bound=ob)
     if setup.ellipsoid and scale:
         # the ellipsoid's size is set by the disturbance, not by A: one trial solve, then a scalar
         # rescaling of the states so that the scaled ellipsoid is of unit size
@@ -191,7 +200,7 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                     from ..lmi.scaling import Scaling
                     scaling = Scaling(scaling.state * kappa, scaling.input)
                     built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
-                                          backend=backend)
+                                          backend=backend, output_bound=ob)
                 break
 
     def attempt(alpha):
@@ -199,7 +208,8 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         outcome = built.solve(solver)
         if outcome.group == "inaccurate" and fallback_solver and fallback_solver.upper() != solver:
             if built.problem is None:  # the direct backend: rebuild in cvxpy for the second solver
-                fb = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi)
+                fb = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
+                                   output_bound=ob)
                 fb.alpha.value = float(alpha)
                 outcome = fb.solve(check_solver(fallback_solver))
                 built_now = fb
@@ -319,7 +329,15 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         ib = {"requested": float(input_bound), "achieved": achieved}
         if achieved > float(input_bound) * (1 + 1e-6):
             notes.append(f"the input bound is exceeded: {achieved:.4g} > {input_bound:g}")
-    verified = best["passed"] and (ib is None or ib["achieved"] <= float(input_bound) * (1 + 1e-6))
+    obr = None
+    if ob is not None:
+        level = float(x0 @ P @ x0) if x0 is not None else float(phi) ** 2 * float(np.linalg.eigvalsh(P).max())
+        achieved = float(np.sqrt(level * (ob[0] @ np.linalg.solve(P, ob[0]))))
+        obr = {"output": ob_name, "requested": ob[1], "achieved": achieved}
+        if achieved > ob[1] * (1 + 1e-6):
+            notes.append(f"the output bound is exceeded: {achieved:.4g} > {ob[1]:g}")
+    verified = (best["passed"] and (ib is None or ib["achieved"] <= float(input_bound) * (1 + 1e-6))
+                and (obr is None or obr["achieved"] <= ob[1] * (1 + 1e-6)))
     if ts.kind == "local":
         notes.append("local TS model: this certificate holds for the TS model, not for the plant")
     cert = Certificate(verified=verified, status="certified" if verified else "not certified",
@@ -327,7 +345,8 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                        solver_group=best_outcome.group, solve_seconds=best_outcome.seconds, margin=best["t"],
                        verified_margin=best["worst"], P=P, gains=Kf,
                        decay_rate=None if setup.ellipsoid else best["alpha"], region_of_attraction=roa,
-                       bounds=bounds, input_bound=ib, scaling=scaling.to_dict(), conditions=tuple(best["rows"]),
+                       bounds=bounds, input_bound=ib, output_bound=obr, scaling=scaling.to_dict(),
+                       conditions=tuple(best["rows"]),
                        **base)
     return cert, Kf
 
@@ -388,8 +407,8 @@ def certify(ts, gains, relaxation: str = "wtg1996", *, degree: int = 1, decay_ra
 
 
 def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=None, input_bound=None,
-               x0=None, phi=None, output=None, solver: str = "CLARABEL", tolerance: float = 1e-9,
-               scale: bool = True, alphas=None, backend: str = "cvxpy") -> Design:
+               x0=None, phi=None, output=None, output_bound=None, solver: str = "CLARABEL",
+               tolerance: float = 1e-9, scale: bool = True, alphas=None, backend: str = "cvxpy") -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -400,9 +419,11 @@ def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=N
     disturbance designs.
 
     Parameters are those of :func:`certify`, plus ``input_bound``, ``x0`` and
-    ``phi``. Returns a :class:`Design` (gains None when not certified).
+    ``phi``, and ``output_bound=(output, lam)``: |c x(t)| <= lam for all t >= 0 from x0
+    (or ||x0|| <= phi), by [[X, X c^T], [c X, lam^2]] >= 0 on the same ellipsoid.
+    Returns a :class:`Design` (gains None when not certified).
     """
     cert, K = _run(ts, None, relaxation=relaxation, degree=degree, decay_rate=decay_rate, output=output,
                    input_bound=input_bound, x0=x0, phi=phi, solver=solver, tolerance=tolerance, scale=scale,
-                   alphas=alphas, backend=backend)
+                   alphas=alphas, backend=backend, output_bound=output_bound)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

@@ -167,7 +167,7 @@ class Built:
 
 
 def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, output, input_bound, x0, phi, eps,
-           G=None):
+           output_bound=None, G=None):
     """Every constraint as a matrix that must be PSD, and the objective to minimize; backend-agnostic.
 
     Quadratic stability: maximize t with V <= rho I, V >= t I, every relaxation
@@ -208,9 +208,15 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
             cV = c @ V
             psd.append(_sym(bmat([[gamma * np.eye(1), cV], [transpose(cV), V]])))
         objective = gamma
-    if input_bound is not None and not setup.analysis:
-        mu = float(input_bound) / s  # u = s u~ ; scalar input scaling when an input bound is set
-        for Mj in Ms:
+    if output_bound is not None and not setup.analysis:
+        # |c x| <= lam on {x^T P x <= 1}:  [[X, X c^T], [c X, lam^2]] >= 0  (Tanaka and Wang 2001, sec. 3.4)
+        c_out, lam = output_bound
+        co = np.atleast_2d(np.asarray(c_out, dtype=float)) * d[None, :]
+        Vc = V @ co.T
+        psd.append(_sym(bmat([[V, Vc], [transpose(Vc), np.eye(co.shape[0]) * float(lam) ** 2]])))
+    if (input_bound is not None or output_bound is not None) and not setup.analysis:
+        mu = None if input_bound is None else float(input_bound) / s  # u = s u~ (scalar input scaling)
+        for Mj in (Ms if mu is not None else []):
             psd.append(_sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2)]])))
         if x0 is not None:
             x0s = (np.asarray(x0, dtype=float) / d).reshape(-1, 1)
@@ -222,7 +228,8 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
 
 
 def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
-                  phi=None, eps=1e-6, parametric: bool = False, backend: str = "cvxpy") -> Built:
+                  phi=None, eps=1e-6, parametric: bool = False, backend: str = "cvxpy",
+                  output_bound=None) -> Built:
     """The LMI problem of :func:`_parts` in scaled coordinates, alpha settable before each solve.
 
     ``backend="cvxpy"`` builds a cvxpy problem (alpha a parameter; with
@@ -239,7 +246,7 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     n_gains = 1 if setup.common_gain else r
     size = n + (E.shape[2] if E is not None else 0)
     slack_specs = setup.relaxation.slacks(r)
-    opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps)
+    opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps, output_bound=output_bound)
     if backend == "direct":
         specs = [VarSpec("V", (n, n), True)] + [VarSpec(f"M{j}", (m, n)) for j in range(n_gains)]
         specs += [VarSpec(sp_.name, (size, size), sp_.kind == "sym") for sp_ in slack_specs]
