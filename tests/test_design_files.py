@@ -83,3 +83,13 @@ def test_html_report_renders_in_a_headless_browser(tmp_path):
     subprocess.run([browser, *flags, f"--screenshot={shot}", "--window-size=1100,1600", url],
                    capture_output=True, timeout=120)
     assert shot.read_bytes()[:4] == b"\x89PNG" and shot.stat().st_size > 20_000
+
+
+def test_failed_lqr_is_reported_not_certified(tmp_path):
+    """Q = diag(1e4, 1, 1e-2, 1) makes python-control fail on the zero-velocity rule: no gain, no certificate."""
+    text = (DESIGNS / "lugre_tslqr_seed.toml").read_text().replace("Q = [1.0, 1.0, 1.0, 1.0]", "Q = [1e4, 1.0, 1e-2, 1.0]")
+    f = tmp_path / "failing.toml"
+    f.write_text(text)
+    assert main(["design", str(f), "--out", str(tmp_path / "o")]) == 1
+    doc = json.loads((tmp_path / "o" / "certificate.json").read_text())
+    assert doc["verified"] is False and "no gain" in doc["reasons"][0]

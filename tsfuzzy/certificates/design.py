@@ -18,7 +18,7 @@ from ..lmi.solvers import check_solver
 from .certificate import Certificate
 from .formulation import Setup, build_problem, recheck, user_solution
 
-__all__ = ["certify", "synthesize", "Design"]
+__all__ = ["certify", "synthesize", "Design", "refusal"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,6 +143,28 @@ def _model_info(ts):
             "info": {k: v for k, v in ts.info.items() if isinstance(v, (int, float, str, dict, list))}}
 
 
+def _base(ts, setup, solver, tolerance, diagnosis):
+    kind = "invariant-ellipsoid" if setup.ellipsoid else "quadratic-stability"
+    return dict(kind=kind, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
+                degree=setup.degree, solver=solver, tolerance=tolerance, region=ts.region, scope=_scope(ts),
+                state_names=ts.state_names, model=_model_info(ts), diagnosis=diagnosis)
+
+
+def _refusal(base, reasons, K, why_not_run):
+    return Certificate(verified=False, status="not certified", reasons=tuple(reasons), solver_status=why_not_run,
+                       solver_group="not run", solve_seconds=0.0, margin=None, verified_margin=None, P=None,
+                       gains=None if K is None else K, decay_rate=None, **base)
+
+
+def refusal(ts, reasons, relaxation: str = "wtg1996", *, degree: int = 1, solver: str = "CLARABEL",
+            tolerance: float = 1e-9) -> Certificate:
+    """A "not certified" certificate with the given reasons, for when no LMI can be posed (e.g. no gains)."""
+    setup = _setup(ts, None, relaxation, degree)
+    diagnosis = tuple(d.summary() for d in ts.diagnose())
+    return _refusal(_base(ts, setup, check_solver(solver), tolerance, diagnosis), reasons, None,
+                    "not run: nothing to check")
+
+
 def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi, solver, tolerance, scale,
          alphas, fallback_solver="SCS", backend="cvxpy", output_bound=None):
     if backend not in ("cvxpy", "direct"):
@@ -159,16 +181,9 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         if x0.shape != (ts.n_states,):
             raise ShapeError(f"x0 must have shape ({ts.n_states},), found {x0.shape}")
     reasons, diagnosis = _precheck(ts, K, synthesis)
-    kind = "invariant-ellipsoid" if setup.ellipsoid else "quadratic-stability"
-    base = dict(kind=kind, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
-                degree=setup.degree, solver=solver, tolerance=tolerance, region=ts.region, scope=_scope(ts),
-                state_names=ts.state_names, model=_model_info(ts), diagnosis=diagnosis)
+    base = _base(ts, setup, solver, tolerance, diagnosis)
     if reasons:
-        cert = Certificate(verified=False, status="not certified", reasons=tuple(reasons),
-                           solver_status="not run: a necessary condition fails", solver_group="not run",
-                           solve_seconds=0.0, margin=None, verified_margin=None, P=None,
-                           gains=None if K is None else K, decay_rate=None, **base)
-        return cert, None
+        return _refusal(base, reasons, K, "not run: a necessary condition fails"), None
     scaling = balance(setup.As, setup.Bs, enabled=scale)
     if input_bound is not None:
         from ..lmi.scaling import Scaling

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..certificates.design import certify, synthesize
+from ..certificates.design import certify, refusal, synthesize
 from ..controllers.base import StateFeedback
 from ..controllers.pdc import PDC
 from ..exceptions import DesignFileError, TsfuzzyError
@@ -169,8 +169,12 @@ def run_design(spec: DesignSpec, progress=None) -> DesignResult:
         R = _weight(g.R, ts.n_inputs, "R", spec)
         gains = rulewise_lqr(ts, Q, R, allow_unstabilizing=True)
         K = np.asarray(gains)
-        cert = certify(ts, K if np.all(np.isfinite(K)) else np.nan_to_num(K), c.relaxation, degree=c.degree,
-                       decay_rate=c.decay_rate, output=c.output)
+        if np.all(np.isfinite(K)):
+            cert = certify(ts, K, c.relaxation, degree=c.degree, decay_rate=c.decay_rate, output=c.output)
+        else:
+            failed = [f"rule {j + 1}: {why}" for j, why in enumerate(gains.reasons) if not np.all(np.isfinite(K[j]))]
+            cert = refusal(ts, ["rule-wise LQR gave no gain for " + "; ".join(failed)], c.relaxation,
+                           degree=c.degree)
     else:
         design = synthesize(ts, g.relaxation, degree=g.degree, decay_rate=g.decay_rate, input_bound=g.input_bound,
                             x0=g.x0, phi=g.phi, output=c.output)

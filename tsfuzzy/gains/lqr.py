@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from .._validation import check_matrix
@@ -12,41 +10,37 @@ from ..exceptions import NotStabilizableError, ParameterError
 __all__ = ["Gains", "rulewise_lqr", "check_weights"]
 
 
-@dataclass(frozen=True, eq=False)
-class Gains:
-    """Rule gains K_j (u = -sum_j h_j K_j x), with the per-rule closed-loop check.
-
-    Behaves as the array of gains, shape (r, m, n): ``np.asarray(gains)``.
+class Gains(np.ndarray):
+    """Rule gains K_j (u = -sum_j h_j K_j x): an ndarray of shape (r, m, n) with the per-rule check.
 
     Attributes
     ----------
-    K : ndarray, shape (r, m, n)
     closed_loop_eigenvalues : tuple of ndarray
         Eigenvalues of A_j - B_j K_j per rule.
     stabilizing : tuple of bool
         Whether every eigenvalue of rule j's closed loop has real part < -tol.
     reasons : tuple of str
         Why a rule's gain is not stabilizing ("" when it is).
+    method : str
     """
 
-    K: np.ndarray
-    closed_loop_eigenvalues: tuple
-    stabilizing: tuple
-    reasons: tuple
-    method: str = "rule-wise LQR"
+    def __new__(cls, K, closed_loop_eigenvalues=(), stabilizing=(), reasons=(), method="rule-wise LQR"):
+        obj = np.asarray(K, dtype=float).view(cls)
+        obj.closed_loop_eigenvalues = tuple(closed_loop_eigenvalues)
+        obj.stabilizing = tuple(stabilizing)
+        obj.reasons = tuple(reasons)
+        obj.method = method
+        return obj
 
-    def __array__(self, dtype=None, copy=None):
-        return np.asarray(self.K, dtype=dtype)
-
-    def __getitem__(self, k):
-        return self.K[k]
-
-    def __len__(self):
-        return len(self.K)
+    def __array_finalize__(self, obj):
+        for name, default in (("closed_loop_eigenvalues", ()), ("stabilizing", ()), ("reasons", ()),
+                              ("method", "")):
+            setattr(self, name, getattr(obj, name, default))
 
     @property
-    def shape(self):
-        return self.K.shape
+    def K(self) -> np.ndarray:
+        """The gains as a plain ndarray."""
+        return np.asarray(self)
 
     @property
     def all_stabilizing(self) -> bool:

@@ -33,30 +33,6 @@ class Reference:
 
 
 @dataclass(frozen=True, eq=False)
-class Constant(Reference):
-    """A constant setpoint (or a batch of them)."""
-
-    value: float | np.ndarray = 0.0
-
-    def evaluate(self, t):
-        t = np.asarray(t, dtype=float)
-        r = np.asarray(self.value, dtype=float) + 0.0 * t
-        z = np.zeros_like(r)
-        return r, z, z, z
-
-    @property
-    def size(self):
-        v = np.asarray(self.value)
-        return None if v.ndim == 0 else v.shape[0]
-
-    def scalar(self):
-        if self.size is not None:
-            return None
-        out = (float(self.value), 0.0, 0.0, 0.0)
-        return lambda t: out
-
-
-@dataclass(frozen=True, eq=False)
 class Step(Reference):
     """A step from ``initial`` to ``final`` at ``time`` (derivatives zero away from it)."""
 
@@ -80,6 +56,17 @@ class Step(Reference):
             return None
         before, after, t0 = (float(self.initial), 0.0, 0.0, 0.0), (float(self.final), 0.0, 0.0, 0.0), self.time
         return lambda t: after if t >= t0 else before
+
+
+class Constant(Step):
+    """A constant setpoint (or a batch of them): a step that happened at t = -inf."""
+
+    def __init__(self, value: float | np.ndarray = 0.0):
+        super().__init__(final=value, time=-np.inf, initial=0.0)
+
+    @property
+    def value(self):
+        return self.final
 
 
 @dataclass(frozen=True, eq=False)
