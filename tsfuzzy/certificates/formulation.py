@@ -302,7 +302,7 @@ def user_solution(setup: Setup, built: Built):
     q = 0 if setup.E is None else setup.E.shape[2]
     if setup.analysis:
         P = Vs / d[:, None] / d[None, :]
-        T = np.concatenate([1.0 / d, np.ones(q)])
+        T = np.concatenate([1.0 / d, 1.0 / setup.W]) if q else 1.0 / d  # x = D x~, w = W w~
         K = setup.K
         X = None
     else:
@@ -311,7 +311,7 @@ def user_solution(setup: Setup, built: Built):
         K = np.array([np.linalg.solve(X.T, Mj.T).T for Mj in Ms])
         P = np.linalg.inv(X)
         P = (P + P.T) / 2
-        T = np.concatenate([d, np.ones(q)])
+        T = np.concatenate([d, 1.0 / setup.W]) if q else d
     slacks = {k: np.asarray(v.value, dtype=float) * T[:, None] * T[None, :] for k, v in built.slacks.items()}
     return P, X, K, slacks
 

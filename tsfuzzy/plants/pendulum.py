@@ -65,8 +65,11 @@ def pendulum_sector_model(theta_max: float, omega_max: float, g=G, m=M_POLE, M=M
 
     x2' = theta1 x1 + theta2 x2 + theta3 u with
     theta1 = g sin(x1) / (x1 den), theta2 = -a m l x2 sin(2 x1) / (2 den), theta3 = -a cos(x1) / den,
-    den = 4l/3 - a m l cos^2 x1. Bounds: sampled on a fine grid and widened by a Lipschitz
-    constant bounded here analytically-by-sampling of the gradients (conservative factor 2).
+    den = 4l/3 - a m l cos^2 x1. Bounds: the range of each theta_k sampled on a
+    201-point grid per premise, widened by L h / 2 (L a Lipschitz constant, h the
+    spacing). L is the largest gradient found on an 801 x 201 grid, doubled:
+    safe for these smooth functions, but an estimate, not a proof (the servo's
+    theta has analytic bounds instead); the model's info says so.
     Returns (ts, plant).
     """
     from ..ts.construct import sector_model
@@ -88,9 +91,10 @@ def pendulum_sector_model(theta_max: float, omega_max: float, g=G, m=M_POLE, M=M
         g1, g2 = np.gradient(F, x1, x2)
         lips.append(2.0 * float(np.max(np.abs(g1) + np.abs(g2))))
     names = ("theta", "omega")
-    sched = (SchedulingVariable("theta1", th1, ("theta",), lipschitz=lips[0], how="sampled + Lipschitz pad"),
-             SchedulingVariable("theta2", th2, ("theta", "omega"), lipschitz=lips[1], how="sampled + Lipschitz pad"),
-             SchedulingVariable("theta3", th3, ("theta",), lipschitz=lips[2], how="sampled + Lipschitz pad"))
+    HOW = "sampled range + Lipschitz pad; L = 2 x the largest sampled gradient (an estimate)"
+    sched = (SchedulingVariable("theta1", th1, ("theta",), lipschitz=lips[0], how=HOW),
+             SchedulingVariable("theta2", th2, ("theta", "omega"), lipschitz=lips[1], how=HOW),
+             SchedulingVariable("theta3", th3, ("theta",), lipschitz=lips[2], how=HOW))
     A0 = np.array([[0.0, 1.0], [0.0, 0.0]])
     Z = np.zeros((2, 2))
     E1, E2 = Z.copy(), Z.copy()
