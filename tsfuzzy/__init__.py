@@ -27,6 +27,8 @@ from .controllers.pdc import PDC
 from .certificates import CERTIFICATE_SCHEMA, Certificate, Design, certify, synthesize
 from .lmi import RELAXATIONS
 from .certificates.sweep import FeasibilityMap, feasibility_map
+from .ts.friction_bounds import closed_loop_model, friction_disturbance_model
+from .plants.pendulum import inverted_pendulum, pendulum_sector_model, pendulum_two_rule_model
 
 __all__ = [
     "__version__",
@@ -36,7 +38,8 @@ __all__ = [
     "simulate", "Simulation", "Reference", "Constant", "Step",
     "QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "sector_model", "local_model",
     "Gains", "rulewise_lqr", "PDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
-    "RELAXATIONS", "FeasibilityMap", "feasibility_map",
+    "RELAXATIONS", "FeasibilityMap", "feasibility_map", "friction_disturbance_model", "closed_loop_model",
+    "inverted_pendulum", "pendulum_sector_model", "pendulum_two_rule_model",
     "TsfuzzyError", "ParameterError", "ShapeError", "RegionError", "NotStabilizableError",
     "NoExactModelError", "SolverNotInstalledError", "UnknownRelaxationError", "SimulationError",
     "DesignFileError",
