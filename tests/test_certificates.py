@@ -186,3 +186,19 @@ def test_output_bound_holds_on_the_pendulum():
     assert np.max(np.abs(sim.state("theta"))) <= lam
     with pytest.raises(ValueError, match="x0 or phi"):
         tsf.synthesize(ts, output_bound=("theta", lam))
+
+
+def test_feasibility_map_with_decay_rate_matches_certify():
+    from tsfuzzy.certificates.sweep import feasibility_map
+
+    xs, ys = np.array([-10.0, 0.0, 20.0]), np.array([0.5, 2.0])
+    fmap = feasibility_map(family, xs, ys, "tanaka1998", gains=placed_gains, decay_rate=1.5)
+    for i, a in enumerate(xs):
+        for j, b in enumerate(ys):
+            ts = family(a, b)
+            c = tsf.certify(ts, placed_gains(ts), "tanaka1998", decay_rate=1.5)
+            if abs(c.margin or 0) > 1e-4:
+                assert fmap.verified[i, j] == c.verified
+    # a decay rate of 1.5 is harder than plain stability: fewer points
+    plain = feasibility_map(family, xs, ys, "tanaka1998", gains=placed_gains)
+    assert fmap.verified.sum() <= plain.verified.sum()

@@ -51,7 +51,8 @@ class FeasibilityMap:
 
 
 def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, degree: int = 1,
-                    solver: str = "CLARABEL", tolerance: float = 1e-9, backend: str = "direct") -> FeasibilityMap:
+                    decay_rate: float = 0.0, solver: str = "CLARABEL", tolerance: float = 1e-9,
+                    backend: str = "direct") -> FeasibilityMap:
     """Certify (``gains`` given) or synthesize (``gains=None``) over the grid ``xs`` x ``ys``.
 
     Parameters
@@ -60,6 +61,8 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
         ``family(x, y) -> TSModel``; every member must have the same sizes and memberships structure.
     gains : callable, optional
         ``gains(ts) -> (r, m, n)`` for analysis maps (e.g. pole placement per rule).
+    decay_rate : float
+        Require V' <= -2 alpha V at every point (0: plain stability).
     relaxation, degree, solver, tolerance : as in :func:`tsfuzzy.certify`.
     backend : {"direct", "cvxpy"}
         "direct" (default) compiles each point for Clarabel without cvxpy;
@@ -74,6 +77,7 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
     if backend == "direct" and solver != "CLARABEL":
         raise ValueError(f"backend='direct' solves with Clarabel only, got solver={solver!r}")
     built = build_problem(setup0, scaling, parametric=True, backend=backend)
+    built.alpha.value = float(decay_rate)
     verified = np.zeros((len(xs), len(ys)), dtype=bool)
     margins = np.full((len(xs), len(ys)), np.nan)
     for i, x in enumerate(xs):
@@ -87,7 +91,7 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
             P, _, K, slacks = user_solution(setup, built)
             if not (np.all(np.isfinite(P)) and np.all(np.isfinite(K))):
                 continue
-            ok, worst, _ = recheck(setup, P, K, slacks, 0.0, tolerance, from_synthesis=gains is None)
+            ok, worst, _ = recheck(setup, P, K, slacks, float(decay_rate), tolerance, from_synthesis=gains is None)
             verified[i, j] = ok
             margins[i, j] = worst
     mode = "analysis" if gains is not None else "synthesis"
