@@ -25,10 +25,15 @@ def lugre_mass(t, y, force):
 
 
 def radau(force, t_eval, y0=(0.0, 0.0, 0.0)):
-    sol = solve_ivp(lugre_mass, (0, t_eval[-1]), list(y0), args=(force,), method="Radau",
-                    t_eval=t_eval, rtol=1e-10, atol=[1e-12, 1e-12, 1e-15])
+    with np.errstate(over="ignore"):  # scipy's finite-difference Jacobian factor may overflow harmlessly
+        sol = _radau(force, t_eval, y0)
     assert sol.success
     return sol.y
+
+
+def _radau(force, t_eval, y0):
+    return solve_ivp(lugre_mass, (0, t_eval[-1]), list(y0), args=(force,), method="Radau",
+                     t_eval=t_eval, rtol=1e-10, atol=[1e-12, 1e-12, 1e-15])
 
 
 PLANT = tsf.FrictionMass(tsf.LuGre.canudas1995(), 1.0)

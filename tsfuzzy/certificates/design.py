@@ -218,10 +218,10 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                                           backend=backend, output_bound=ob)
                 break
 
-    def attempt(alpha):
+    def attempt(alpha, fallback=True):
         built.alpha.value = float(alpha)
         outcome = built.solve(solver)
-        if outcome.group == "inaccurate" and fallback_solver and fallback_solver.upper() != solver:
+        if outcome.group == "inaccurate" and fallback and fallback_solver and fallback_solver.upper() != solver:
             if built.problem is None:  # the direct backend: rebuild in cvxpy for the second solver
                 fb = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
                                    output_bound=ob)
@@ -250,16 +250,21 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
     if setup.ellipsoid:
         rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
         grid = alphas if alphas is not None else np.geomspace(1e-4 * rho, 2.0 * rho, 28)
-        for a in grid:
-            last_outcome, res = attempt(a)
-            if res and res["passed"]:
-                res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
-                if best is None or res["bound"] < best["bound"]:
-                    best, best_outcome = res, last_outcome
+        # the grid is first swept without the second solver (an inaccurate point is skipped); only when
+        # no point at all is verified is it swept again with it
+        for fallback in (False, True):
+            for a in grid:
+                last_outcome, res = attempt(a, fallback)
+                if res and res["passed"]:
+                    res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
+                    if best is None or res["bound"] < best["bound"]:
+                        best, best_outcome = res, last_outcome
+            if best is not None:
+                break
         if best is not None and alphas is None:  # refine around the best grid point
             lo, hi = best["alpha"] / 1.4, best["alpha"] * 1.4
             for a in np.geomspace(lo, hi, 7):
-                outcome, res = attempt(a)
+                outcome, res = attempt(a, fallback=False)
                 if res and res["passed"]:
                     res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
                     if res["bound"] < best["bound"]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from functools import lru_cache
 from dataclasses import dataclass
 
@@ -67,7 +68,10 @@ def solve(problem: cp.Problem, solver: str = "CLARABEL", **options) -> SolveOutc
     name = check_solver(solver)
     t0 = time.perf_counter()
     try:
-        problem.solve(solver=name, **options)
+        with warnings.catch_warnings():
+            # cvxpy warns "Solution may be inaccurate"; the status is mapped and reported instead
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            problem.solve(solver=name, **options)
     except cp.error.SolverError as exc:
         return SolveOutcome("error", name, "solver_error", time.perf_counter() - t0, str(exc))
     dt = time.perf_counter() - t0
