@@ -340,6 +340,12 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
     else:
         roa, roa_notes = _roa(ts, P)
         notes += roa_notes
+        if roa and (x0 is not None or phi is not None):
+            level0 = float(x0 @ P @ x0) if x0 is not None else float(phi) ** 2 * float(np.linalg.eigvalsh(P).max())
+            if level0 > roa["level"]:
+                notes.append(f"the initial states (x^T P x up to {level0:.4g}) reach outside the region-of-attraction "
+                             f"estimate (level {roa['level']:.4g}): the input and output bounds from them hold for "
+                             "the TS model, and for the plant only while it stays in the region")
     ib = None
     if input_bound is not None:
         Pinv = np.linalg.inv(P)
