@@ -67,3 +67,17 @@ def test_certified_bound_holds_on_the_true_plant():
     sp = np.geomspace(1e-3, 0.1, 6)
     sim = tsf.simulate(plant, tsf.StateFeedback(K), 1.5, reference=sp, n_points=301)
     assert np.all(np.abs(sim.state("x")[:, -1] - sp) <= bound)
+
+
+def test_input_bound_along_the_whole_trajectory_from_x0():
+    """With x0 given, |u| <= 300 V holds on the invariant set {V <= L} through x0: checked on the true plant."""
+    plant = tsf.Servo.seed("lugre")
+    step = 2e-3
+    design = tsf.synthesize(friction_disturbance_model(plant), output="x", input_bound=300.0, x0=[-step, 0.0, 0.0],
+                            backend="direct")
+    cert = design.certificate
+    assert cert.verified and cert.input_bound["achieved"] <= 300.0 * (1 + 1e-6)
+    K = np.hstack([design.gains[0], np.zeros((1, 1))])
+    sim = tsf.simulate(plant, tsf.StateFeedback(K), 3.0, reference=np.array([step, -step, step / 2]), n_points=3001)
+    assert np.max(np.abs(sim.u)) <= 300.0
+    assert np.all(np.abs(sim.state("x")[:, -1] - sim.reference[:, -1]) <= cert.bounds["outputs"]["x"])

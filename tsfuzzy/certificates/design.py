@@ -218,13 +218,15 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                                           backend=backend, output_bound=ob)
                 break
 
+    level_now = [1.0]  # the level set of the current problem (ellipsoid designs from x0)
+
     def attempt(alpha, fallback=True):
         built.alpha.value = float(alpha)
         outcome = built.solve(solver)
         if outcome.group == "inaccurate" and fallback and fallback_solver and fallback_solver.upper() != solver:
             if built.problem is None:  # the direct backend: rebuild in cvxpy for the second solver
                 fb = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
-                                   output_bound=ob)
+                                   output_bound=ob, level=level_now[0])
                 fb.alpha.value = float(alpha)
                 outcome = fb.solve(check_solver(fallback_solver))
                 built_now = fb
@@ -249,24 +251,39 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
     best, last_outcome = None, None
     if setup.ellipsoid:
         rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
-        grid = alphas if alphas is not None else np.geomspace(1e-4 * rho, 2.0 * rho, 28)
+        # with x0 and an input bound, the bound must hold on an invariant level set {V <= L} that holds x0:
+        # L is searched on a grid together with alpha (both enter bilinearly)
+        levels = [1.0] if (x0 is None or input_bound is None) else list(np.geomspace(1.0, 1e6, 13))
+        n_alpha = 28 if len(levels) == 1 else 12
+        grid = alphas if alphas is not None else np.geomspace(1e-4 * rho, 2.0 * rho, n_alpha)
         # the grid is first swept without the second solver (an inaccurate point is skipped); only when
         # no point at all is verified is it swept again with it
         for fallback in (False, True):
-            for a in grid:
-                last_outcome, res = attempt(a, fallback)
-                if res and res["passed"]:
-                    res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
-                    if best is None or res["bound"] < best["bound"]:
-                        best, best_outcome = res, last_outcome
+            for L in levels:
+                if len(levels) > 1:
+                    level_now[0] = L
+                    built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
+                                          backend=backend, output_bound=ob, level=L)
+                for a in grid:
+                    last_outcome, res = attempt(a, fallback)
+                    if res and res["passed"]:
+                        res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
+                        res["level"] = L
+                        if best is None or res["bound"] < best["bound"]:
+                            best, best_outcome = res, last_outcome
             if best is not None:
                 break
         if best is not None and alphas is None:  # refine around the best grid point
+            if len(levels) > 1:
+                level_now[0] = best["level"]
+                built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
+                                      backend=backend, output_bound=ob, level=best["level"])
             lo, hi = best["alpha"] / 1.4, best["alpha"] * 1.4
             for a in np.geomspace(lo, hi, 7):
                 outcome, res = attempt(a, fallback=False)
                 if res and res["passed"]:
                     res["bound"] = float(np.sqrt(c @ np.linalg.solve(res["P"], c)))
+                    res["level"] = best["level"]
                     if res["bound"] < best["bound"]:
                         best, best_outcome = res, outcome
     elif decay_rate == "max":
@@ -349,8 +366,12 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
     ib = None
     if input_bound is not None:
         Pinv = np.linalg.inv(P)
-        level = 1.0 if setup.ellipsoid else (float(x0 @ P @ x0) if x0 is not None else
-                                              (float(phi) ** 2 * float(np.linalg.eigvalsh(P).max()) if phi else 1.0))
+        if setup.ellipsoid:  # on the invariant set {V <= max(1, V(x0))}
+            level = max(1.0, float(x0 @ P @ x0)) if x0 is not None else 1.0
+        elif x0 is not None:
+            level = float(x0 @ P @ x0)
+        else:
+            level = float(phi) ** 2 * float(np.linalg.eigvalsh(P).max()) if phi else 1.0
         achieved = float(np.sqrt(level) * max(np.sqrt(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max()) for Kj in Kf))
         ib = {"requested": float(input_bound), "achieved": achieved}
         if achieved > float(input_bound) * (1 + 1e-6):
@@ -441,8 +462,10 @@ def synthesize(ts, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate=N
     disturbance (``ts.E``) the gain minimizes the certified bound on
     ``output`` over the invariant ellipsoid. ``input_bound`` mu adds
     |u| <= mu: on the ellipsoid {x^T P x <= x0^T P x0} through x0 (or
-    ||x0|| <= phi) for stability designs, on the invariant ellipsoid for
-    disturbance designs.
+    ||x0|| <= phi) for stability designs; for disturbance designs on the
+    invariant ellipsoid {V <= 1}, or, with ``x0``, on the invariant set
+    {V <= L} that holds x0 (L searched with alpha), so |u| <= mu along the
+    whole trajectory from x0.
 
     Parameters are those of :func:`certify`, plus ``input_bound``, ``x0`` and
     ``phi``, and ``output_bound=(output, lam)``: |c x(t)| <= lam for all t >= 0 from x0

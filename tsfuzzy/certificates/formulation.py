@@ -167,7 +167,7 @@ class Built:
 
 
 def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, output, input_bound, x0, phi, eps,
-           output_bound=None, G=None):
+           output_bound=None, level=1.0, G=None):
     """Every constraint as a matrix that must be PSD, and the objective to minimize; backend-agnostic.
 
     Quadratic stability: maximize t with V <= rho I, V >= t I, every relaxation
@@ -215,12 +215,16 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
         Vc = V @ co.T
         psd.append(_sym(bmat([[V, Vc], [transpose(Vc), np.eye(co.shape[0]) * float(lam) ** 2]])))
     if (input_bound is not None or output_bound is not None) and not setup.analysis:
+        # on {x^T P x <= L}: |u| <= mu  <=>  L K X K^T <= mu^2  <=>  [[X, M^T], [M, mu^2 / L]] >= 0, and
+        # x0 in it  <=>  [[L, x0^T], [x0, X]] >= 0.  L = 1 for stability designs; for ellipsoid designs
+        # L >= 1 is the level of the invariant set {V <= L} that holds the trajectories from x0.
+        L = float(level)
         mu = None if input_bound is None else float(input_bound) / s  # u = s u~ (scalar input scaling)
         for Mj in (Ms if mu is not None else []):
-            psd.append(_sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2)]])))
+            psd.append(_sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2 / L)]])))
         if x0 is not None:
             x0s = (np.asarray(x0, dtype=float) / d).reshape(-1, 1)
-            psd.append(_sym(bmat([[np.eye(1), x0s.T], [x0s, V]])))
+            psd.append(_sym(bmat([[L * np.eye(1), x0s.T], [x0s, V]])))
         elif phi is not None:
             # ||x0|| <= phi implies ||x0~|| <= phi / min(d); X~ >= that^2 I puts the ball in the ellipsoid
             psd.append(V - (float(phi) / float(np.min(d))) ** 2 * I)
@@ -229,7 +233,7 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
 
 def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=None, x0=None,
                   phi=None, eps=1e-6, parametric: bool = False, backend: str = "cvxpy",
-                  output_bound=None) -> Built:
+                  output_bound=None, level: float = 1.0) -> Built:
     """The LMI problem of :func:`_parts` in scaled coordinates, alpha settable before each solve.
 
     ``backend="cvxpy"`` builds a cvxpy problem (alpha a parameter; with
@@ -246,7 +250,8 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     n_gains = 1 if setup.common_gain else r
     size = n + (E.shape[2] if E is not None else 0)
     slack_specs = setup.relaxation.slacks(r)
-    opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps, output_bound=output_bound)
+    opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps, output_bound=output_bound,
+                level=level)
     if backend == "direct":
         specs = [VarSpec("V", (n, n), True)] + [VarSpec(f"M{j}", (m, n)) for j in range(n_gains)]
         specs += [VarSpec(sp_.name, (size, size), sp_.kind == "sym") for sp_ in slack_specs]
