@@ -13,7 +13,7 @@ import numpy as np
 from .._validation import check_finite_array
 from ..exceptions import ShapeError
 from ..lmi.relaxations import get_relaxation
-from ..lmi.scaling import balance
+from ..lmi.scaling import Scaling, balance
 from ..lmi.solvers import check_solver
 from .certificate import Certificate
 from .formulation import Setup, build_problem, recheck, user_solution
@@ -173,6 +173,9 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
     if backend == "direct" and solver != "CLARABEL":
         raise ValueError(f"backend='direct' solves with Clarabel only, got solver={solver!r}")
     synthesis = K is None
+    if decay_rate is not None and decay_rate != "max":
+        if isinstance(decay_rate, str) or not (np.isfinite(float(decay_rate)) and float(decay_rate) >= 0):
+            raise ValueError(f"decay_rate must be >= 0, 'max' or None, got {decay_rate!r}")
     setup = _setup(ts, K, relaxation, degree)
     if input_bound is not None and ts.n_inputs > 1:
         raise ShapeError("input_bound is implemented for one input")
@@ -186,7 +189,6 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         return _refusal(base, reasons, K, "not run: a necessary condition fails"), None
     scaling = balance(setup.As, setup.Bs, enabled=scale)
     if input_bound is not None:
-        from ..lmi.scaling import Scaling
         scaling = Scaling(scaling.state, np.ones_like(scaling.input))
     name, c = _output_vector(ts, output)
     ob = None
@@ -199,10 +201,10 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
         ob = (ob_c, float(output_bound[1]))
     built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi, backend=backend,
                           output_bound=ob)
+    rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0  # the rules' time scale
     if setup.ellipsoid and scale:
-        # the ellipsoid's size is set by the disturbance, not by A: one trial solve, then a scalar
-        # rescaling of the states so that the scaled ellipsoid is of unit size
-        rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
+        # the ellipsoid's size is set by the disturbance, not by A: one trial solve, then a per-state
+        # rescaling so that the scaled ellipsoid is of unit size
         for a in ([alphas[len(alphas) // 2]] if alphas is not None else []) + list(np.geomspace(0.05, 2.0, 5) * rho):
             built.alpha.value = float(a)
             built.solve(solver)  # any point will do here: it only sets the scaling
@@ -212,13 +214,13 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                     # per state: the trial ellipsoid's extent becomes 1 in the scaled coordinates
                     kappa = np.sqrt(dv) if not setup.analysis else 1.0 / np.sqrt(dv)
                     kappa = 2.0 ** np.round(np.log2(np.clip(kappa, 2.0**-40, 2.0**40)))
-                    from ..lmi.scaling import Scaling
                     scaling = Scaling(scaling.state * kappa, scaling.input)
                     built = build_problem(setup, scaling, output=c, input_bound=input_bound, x0=x0, phi=phi,
                                           backend=backend, output_bound=ob)
                 break
 
     level_now = [1.0]  # the level set of the current problem (ellipsoid designs from x0)
+    tally = {}  # solver outcome groups over every attempt, for the reason when nothing verifies
 
     def attempt(alpha, fallback=True):
         built.alpha.value = float(alpha)
@@ -235,6 +237,7 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                 built_now = built
         else:
             built_now = built
+        tally[outcome.group] = tally.get(outcome.group, 0) + 1
         return _read(built_now, outcome, alpha)
 
     def _read(built, outcome, alpha):
@@ -250,7 +253,6 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
 
     best, last_outcome = None, None
     if setup.ellipsoid:
-        rho = max(float(np.max(np.abs(np.linalg.eigvals(A)))) for A in setup.As) + 1.0
         # with x0 and an input bound, the bound must hold on an invariant level set {V <= L} that holds x0:
         # L is searched on a grid together with alpha (both enter bilinearly)
         levels = [1.0] if (x0 is None or input_bound is None) else list(np.geomspace(1.0, 1e6, 13))
@@ -311,14 +313,9 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                 else:
                     hi = mid
     else:
-        alpha = 0.0 if decay_rate is None else float(decay_rate)
-        if alpha < 0 or not np.isfinite(alpha):
-            raise ValueError(f"decay_rate must be >= 0, 'max' or None, got {decay_rate!r}")
-        last_outcome, res = attempt(alpha)
+        last_outcome, res = attempt(0.0 if decay_rate is None else float(decay_rate))
         if res:
             best, best_outcome = res, last_outcome
-            if not res["passed"]:
-                best = dict(res)
 
     if best is None or not best["passed"]:
         out = last_outcome
@@ -336,6 +333,11 @@ def _run(ts, K, *, relaxation, degree, decay_rate, output, input_bound, x0, phi,
                        f"< tolerance {tolerance:g})")
             else:
                 why = f"the LMIs are infeasible for relaxation {setup.relaxation.name} ({out.solver_status})"
+        n_solves = sum(tally.values())
+        if n_solves > 1:  # a search (alpha grid, bisection): say what every solve gave, not only the last
+            if tally.get("solution") or tally.get("infeasible"):
+                status = "not certified"
+            why += f"; over {n_solves} solves: " + ", ".join(f"{v} {k}" for k, v in sorted(tally.items()))
         cert = Certificate(verified=False, status=status, reasons=(why,), solver_status=out.solver_status,
                            solver_group=out.group, solve_seconds=out.seconds,
                            margin=None if best is None else best.get("t"),
