@@ -142,7 +142,7 @@ class Servo(_FrictionPlant):
         return _servo_quasi_lpv(self)
 
     def jacobian(self, x, u):
-        """Analytic (A, B) = (df/dx, df/du); sgn's jump at v = 0 is left out."""
+        """Analytic (A, B) = (df/dx, df/du); sgn's jump at v = 0 (and a Karnopp band) is left out."""
         x = np.asarray(x, dtype=float)
         n = self.n_states
         shape = np.broadcast_shapes(x.shape[:-1], np.shape(u)[:-1])
@@ -176,7 +176,6 @@ class FrictionMass(_FrictionPlant):
     x' = v, m v' = u - F(v, z), z' as in LuGre. The set-up of the classic
     LuGre experiments (Canudas de Wit et al. 1995).
     """
-
 
     def __init__(self, friction, mass: float = 1.0):
         super().__init__(friction, mass)
