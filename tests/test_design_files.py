@@ -93,3 +93,13 @@ def test_failed_lqr_is_reported_not_certified(tmp_path):
     assert main(["design", str(f), "--out", str(tmp_path / "o")]) == 1
     doc = json.loads((tmp_path / "o" / "certificate.json").read_text())
     assert doc["verified"] is False and "no gain" in doc["reasons"][0]
+
+
+def test_paper_command_writes_figures_and_summary(tmp_path, monkeypatch):
+    import tsfuzzy.reports.paper as paper
+
+    one = [r for r in paper.paper_runs() if r.key == "pid_lugre"]
+    monkeypatch.setattr(paper, "paper_runs", lambda: tuple(one))
+    assert main(["paper", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "pid_lugre.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| PID + LuGre |" in (tmp_path / "paper.md").read_text()
