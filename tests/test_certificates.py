@@ -202,3 +202,18 @@ def test_feasibility_map_with_decay_rate_matches_certify():
     # a decay rate of 1.5 is harder than plain stability: fewer points
     plain = feasibility_map(family, xs, ys, "tanaka1998", gains=placed_gains)
     assert fmap.verified.sum() <= plain.verified.sum()
+
+
+def test_rounding_bounds_can_only_withhold_a_verdict():
+    """A margin that the possible rounding could erase proves nothing; Weyl's bound applied by hand."""
+    from tsfuzzy.certificates.verify import definiteness_margin
+
+    N = np.diag([1e-10, 1.0])
+    assert definiteness_margin(N) == pytest.approx(1.0)
+    err = np.zeros((2, 2))
+    err[0, 0] = 2e-10  # the (0, 0) entry may be off by more than its value: not provably positive
+    assert definiteness_margin(N, error=err) < 0
+    assert definiteness_margin(N, congruence=[1.0, 1.0], error=err) < 0
+    # an off-diagonal error of 0.1 on an identity: Weyl gives lambda_min >= 1 - ||E||_F = 1 - 0.1 sqrt(2)
+    E = np.array([[0.0, 0.1], [0.1, 0.0]])
+    assert definiteness_margin(np.eye(2), error=E) == pytest.approx(1 - 0.1 * np.sqrt(2))

@@ -341,14 +341,30 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
             slacks[spec.name] = project_psd(slacks[spec.name])
     check = Setup(setup.As, setup.Bs, np.asarray(K, dtype=float), setup.common_gain, setup.pairs,
                   setup.max_active, setup.relaxation, setup.degree, setup.E, setup.W)
-    U = blocks(check, check.As, check.Bs, check.K, check.E, P, None, alpha, np.block)
-    conds = check.relaxation.conditions(U, slacks, check.r, check.pairs, check.max_active, check.degree,
-                                        lambda rows: np.block(rows))
+    rel = check.relaxation
+
+    def conditions(As, Bs, K_, E, V, S):
+        U = blocks(check, As, Bs, K_, E, V, None, alpha, np.block)
+        return rel.conditions(U, S, check.r, check.pairs, check.max_active, check.degree, np.block)
+
+    conds = conditions(check.As, check.Bs, check.K, check.E, P, slacks)
+    # Entrywise bounds on the rounding in forming each condition: the same formulas on magnitudes
+    # (|G| <= |A| + |B||K|, |P|, |E|), with the slacks' sign both ways, times gamma = 32 (size + 10) eps.
+    # U-terms enter every relaxation with nonnegative coefficients, so the larger of the two evaluations
+    # is sum |coefficient| |term| entrywise.
+    absE = None if check.E is None else np.abs(check.E)
+    mags = [np.maximum(np.abs(a), np.abs(b)) for (_, a), (_, b) in zip(
+        conditions(np.abs(check.As), -np.abs(check.Bs), np.abs(check.K), absE, np.abs(P),
+                   {k: np.abs(v) for k, v in slacks.items()}),
+        conditions(np.abs(check.As), -np.abs(check.Bs), np.abs(check.K), absE, np.abs(P),
+                   {k: -np.abs(v) for k, v in slacks.items()}))]
+    eps = np.finfo(float).eps
+    errors = [32 * (M.shape[0] + 10) * eps * M for M in mags]
     # a second, independent diagonal congruence: numpy's balancing of the user's rules
     # (x = D x~, and w = W w~ for the disturbance); either equilibration may prove definiteness
     d = balance(setup.As, setup.Bs).state
     t = np.concatenate([d, setup.W]) if setup.E is not None else d
-    ok, worst, rows = check_negative(conds, tolerance, congruence=t)
+    ok, worst, rows = check_negative(conds, tolerance, congruence=t, errors=errors)
     pm = definiteness_margin(P, d)
     rows = [("P > 0", pm)] + rows
     return ok and pm >= tolerance, min(worst, pm), rows
