@@ -46,6 +46,10 @@ def test_lugre_certified_compares_the_seed_gains(tmp_path):
     ("[model]\ntype = 'friction-bounds'\n[gains]\nmethod = 'synthesis'\ninput_bound = 'high'\n",
      "gains.input_bound must be a number"),
     ("[model]\ntype = 'local'\n[gains]\nmethod = 'synthesis'\n", "points"),
+    ("[plant]\nfriction_params = {sigma0 = 1e4, bogus = 1}\n[model]\ntype = 'friction-bounds'\n"
+     "[gains]\nmethod = 'synthesis'\n", "unknown key 'bogus' in plant.friction_params"),
+    ("[plant]\nfriction_params = {Fs = 5.0}\n[model]\ntype = 'friction-bounds'\n[gains]\nmethod = 'synthesis'\n",
+     "Fs = 5.0 must be >= the Coulomb force"),
 ])
 def test_bad_design_file_names_file_and_key(text, match, tmp_path, capsys):
     f = tmp_path / "bad.toml"

@@ -62,12 +62,27 @@ def build_plant(spec: DesignSpec):
     if p.type == "pendulum":
         return inverted_pendulum()
     cls = _FRICTIONS[p.friction]
-    try:
-        fr = cls.seed() if p.friction_params == "seed" else cls(**p.friction_params)
-        motor = DCMotor.seed() if p.motor == "seed" else DCMotor(**p.motor)
-    except TypeError as exc:
-        raise DesignFileError(f"{spec.path}: plant parameters: {exc}") from None
+    fr = _with_overrides(cls, p.friction_params, "plant.friction_params", spec)
+    motor = _with_overrides(DCMotor, p.motor, "plant.motor", spec)
     return Servo(fr, motor, mass=p.mass)
+
+
+def _with_overrides(cls, params, key, spec):
+    """``"seed"`` or a table of parameters that override the seed's (Table 1) values."""
+    from dataclasses import fields
+
+    if params == "seed":
+        return cls.seed()
+    if not isinstance(params, dict):
+        raise DesignFileError(f"{spec.path}: {key} must be \"seed\" or a table of parameters, got {params!r}")
+    allowed = [f.name for f in fields(cls)]
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        raise DesignFileError(f"{spec.path}: unknown key {unknown[0]!r} in {key}; allowed: {allowed}")
+    try:
+        return cls.seed(**params)
+    except ValueError as exc:
+        raise DesignFileError(f"{spec.path}: {key}: {exc}") from None
 
 
 def build_model(spec: DesignSpec, plant):
@@ -207,7 +222,10 @@ def run_design_file(path, out=None, progress=None) -> int:
     out = Path(out) if out is not None else Path("out") / spec.name
     try:
         result = run_design(spec, progress=say)
-    except (DesignFileError, ValueError, TsfuzzyError) as exc:
+    except DesignFileError as exc:
+        print(f"tsfuzzy: error: {exc}")
+        return 2
+    except (ValueError, TsfuzzyError) as exc:
         print(f"tsfuzzy: error: {path}: {exc}")
         return 2
     files = write_design_report(result, out)

@@ -10,7 +10,8 @@ Layout::
     description = "..."
 
     [plant]        type = "servo" | "pendulum"; friction = "lugre" | "stribeck" | "coulomb";
-                   friction_params = "seed" or a table; motor = "seed" or a table; mass = 1.0
+                   friction_params = "seed" or a table overriding Table 1 (e.g. {Fs = 20.0});
+                   motor = "seed" or such a table; mass = 1.0
     [model]        type = "sector" | "local" | "friction-bounds" | "pendulum-local" | "pendulum-sector";
                    region = {v = [-0.5, 0.5]}; points = {v = [...]}; membership = "triangular" | "gaussian";
                    theta_max_deg, omega_max (pendulum-sector)
