@@ -99,3 +99,20 @@ def test_float_fast_path_equals_the_vector_path(friction):
         a = tsf.simulate(plant, tsf.PID(1000.0, 0.3, 0.02), 0.5, reference=0.02, rtol=1e-9, n_points=51)
         b = tsf.simulate(plant, tsf.PID(1000.0, 0.3, 0.02), 0.5, reference=0.02, rtol=1e-9, n_points=51, fast=False)
         np.testing.assert_allclose(a.x, b.x, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("friction, switching", [("lugre", "sign"), ("lugre", "tanh"), ("stribeck", "sat")])
+def test_float_path_of_sliding_mode_and_rk4_equal_the_vector_path(friction, switching):
+    plant = tsf.Servo.seed(friction)
+    smc = tsf.SlidingMode(20.0, 20.0, 5.0, switching=switching, width=0.05, u_max=200.0).bind(plant)
+    x = plant.equilibrium(0.0)
+    x[1], x[2] = 0.03, 2.0
+    ref = (0.01, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(smc.scalar_law()(0.0, list(x), [], ref)[0], smc.output(0.0, x, np.zeros(0), ref),
+                               rtol=1e-13)
+    if friction == "stribeck":
+        return  # sgn's jump amplifies one-ulp differences of exp between numpy and libm: laws compared above
+    kw = dict(reference=0.01, method="rk4", dt=2e-4, n_points=51)
+    a = tsf.simulate(plant, tsf.SlidingMode(20.0, 20.0, 5.0, switching=switching), 0.2, **kw)
+    b = tsf.simulate(plant, tsf.SlidingMode(20.0, 20.0, 5.0, switching=switching), 0.2, fast=False, **kw)
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-12)

@@ -17,6 +17,7 @@ __all__ = ["NUMPY", "SCALAR"]
 
 class _Numpy:
     exp = staticmethod(np.exp)
+    tanh = staticmethod(np.tanh)
     sign = staticmethod(np.sign)
     abs = staticmethod(np.abs)
     clip = staticmethod(np.clip)
@@ -33,6 +34,7 @@ def _clip(v, lo, hi):
 
 class _Scalar:
     exp = staticmethod(math.exp)
+    tanh = staticmethod(math.tanh)
     sign = staticmethod(_sign)
     abs = staticmethod(abs)
     clip = staticmethod(_clip)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._backend import NUMPY, SCALAR
 from .._validation import check_parameter
 from ..friction.lugre import LuGre
 from .base import Controller
@@ -91,44 +92,55 @@ class SlidingMode(Controller):
             raise ValueError("SlidingMode: a LuGre compensation needs the bristle state z, which this plant lacks")
         return self
 
-    def _sw(self, s):
+    def _sw(self, s, xp=NUMPY):
         if self.switching == "sign":
-            return np.sign(s)
+            return xp.sign(s)
         if self.switching == "tanh":
-            return np.tanh(s / self.width)
-        return np.clip(s / self.width, -1.0, 1.0)
+            return xp.tanh(s / self.width)
+        return xp.clip(s / self.width, -1.0, 1.0)
 
-    def surface(self, x, ref):
-        """The sliding variable s and the pieces of the law, vectorized."""
+    def _law(self, x_, v, i, z, ref, xp):
+        """(u, s) from the state components (z None without bristles), for arrays or floats."""
         p, fr = self.plant, self._model
-        m, Km = p.mass, p.motor.Km
-        v, i = x[..., 1], x[..., 2]
+        m, mo = p.mass, p.motor
+        Km = mo.Km
         if isinstance(fr, LuGre):
-            z = x[..., 3]
-            theta, slope = fr.theta_and_slope(v)
+            theta, slope = fr.theta_and_slope(v, xp)
             dz = v - theta * z
             F = fr.sigma0 * z + fr.sigma1 * dz + fr.sigma2 * v
             dv = (Km * i - F) / m
             ddz = dv - slope * dv * z - theta * dz
             dF = fr.sigma0 * dz + fr.sigma1 * ddz + fr.sigma2 * dv
         else:
-            F = fr.steady_state_force(v)
+            F = fr.steady_state_force(v, xp)
             dv = (Km * i - F) / m
             dF = fr.sigma2 * dv
         r, dr, ddr, dddr = ref
-        e = x[..., 0] - r
-        de = v - dr
-        dde = dv - ddr
-        s = dde + 2 * self.lam * de + self.lam**2 * e
-        return s, de, dde, dF, dddr
+        lam = self.lam
+        de, dde = v - dr, dv - ddr
+        s = dde + 2 * lam * de + lam**2 * (x_ - r)
+        inner = dddr - 2 * lam * dde - lam**2 * de - self.kd * s - self.k * self._sw(s, xp)
+        u = (m * inner + dF + Km * (mo.a * v + mo.b * i)) / (Km * mo.c)
+        if self.u_max is not None:
+            u = xp.clip(u, -self.u_max, self.u_max)
+        return u, s
+
+    def surface(self, x, ref):
+        """The sliding variable s at x (vectorized)."""
+        x = np.asarray(x, dtype=float)
+        z = x[..., 3] if self.plant.has_bristles else None
+        return self._law(x[..., 0], x[..., 1], x[..., 2], z, ref, NUMPY)[1]
 
     def output(self, t, x, xc, ref):
-        p = self.plant
-        mo = p.motor
-        s, de, dde, dF, dddr = self.surface(x, ref)
-        lam = self.lam
-        inner = dddr - 2 * lam * dde - lam**2 * de - self.kd * s - self.k * self._sw(s)
-        u = (p.mass * inner + dF + mo.Km * (mo.a * x[..., 1] + mo.b * x[..., 2])) / (mo.Km * mo.c)
-        if self.u_max is not None:
-            u = np.clip(u, -self.u_max, self.u_max)
-        return u[..., None]
+        x = np.asarray(x, dtype=float)
+        z = x[..., 3] if self.plant.has_bristles else None
+        return self._law(x[..., 0], x[..., 1], x[..., 2], z, ref, NUMPY)[0][..., None]
+
+    def scalar_law(self):
+        """Float-only ``f(t, x, xc, ref) -> ([u], [])`` for one fast trajectory."""
+        law, bristles = self._law, self.plant.has_bristles
+
+        def f(t, x, xc, ref):
+            return [law(x[0], x[1], x[2], x[3] if bristles else None, ref, SCALAR)[0]], []
+
+        return f

@@ -100,16 +100,16 @@ class LuGre:
         """d theta / dv."""
         return self.theta_and_slope(v)[1]
 
-    def theta_and_slope(self, v):
+    def theta_and_slope(self, v, xp=NUMPY):
         """(theta, d theta / dv) with one evaluation of the exponential."""
-        av = np.abs(v)
+        av = xp.abs(v)
         r = av / self.vs
-        ex = np.exp(-(r**self.delta))
+        ex = xp.exp(-(r**self.delta))
         g = self.Fc + (self.Fs - self.Fc) * ex
         # dg/d|v| = -(Fs - Fc) e delta r^(delta-1) / vs  (0 at v = 0 for delta > 1)
         dg_dav = -(self.Fs - self.Fc) * ex * self.delta * r ** (self.delta - 1.0) / self.vs
         theta = self.sigma0 * av / g
-        slope = self.sigma0 * np.sign(v) * (1.0 / g - av * dg_dav / g**2)
+        slope = self.sigma0 * xp.sign(v) * (1.0 / g - av * dg_dav / g**2)
         return theta, slope
 
     def internal_rate(self, v, z, xp=NUMPY):
@@ -120,9 +120,9 @@ class LuGre:
         """F = sigma0 z + sigma1 dz/dt + sigma2 v, in N."""
         return self.sigma0 * z + self.sigma1 * self.internal_rate(v, z, xp) + self.sigma2 * v
 
-    def steady_state_force(self, v):
+    def steady_state_force(self, v, xp=NUMPY):
         """Force at constant velocity: g(v) sgn(v) + sigma2 v (the Stribeck curve)."""
-        return self.g(v) * np.sign(v) + self.sigma2 * v
+        return self.g(v, xp) * xp.sign(v) + self.sigma2 * v
 
     def steady_state_z(self, v):
         """Bristle deflection at constant velocity: g(v) sgn(v) / sigma0."""

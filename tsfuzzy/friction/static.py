@@ -89,9 +89,9 @@ class _StaticFriction:
     def internal_rate(self, v, z):  # pragma: no cover - no internal state
         raise TypeError(f"{type(self).__name__} has no internal state")
 
-    def steady_state_force(self, v):
+    def steady_state_force(self, v, xp=NUMPY):
         """Force at constant velocity v (equal to :meth:`force` away from v = 0)."""
-        return self._sliding(np.asarray(v, dtype=float))
+        return self._sliding(np.asarray(v, dtype=float) if xp is NUMPY else v, xp)
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,6 +18,10 @@ run at rtol = 1e-10, see ``benchmarks/simulate_speed.py``):
   step must resolve the bristle dynamics: dt <= 1e-4 s for Table 1
   (the sliding rate sigma0 |v| / g(v) reaches 1e3 1/s at 1 m/s); the error is
   O(dt^4) for smooth laws and O(dt) for switching (sign) laws.
+
+For one trajectory whose plant, controller and reference offer float
+formulas, "lsoda" and "rk4" run on Python floats (about 10 times fewer
+microseconds per right-hand side than numpy on 4 to 6 states).
 """
 
 from __future__ import annotations
@@ -32,11 +36,33 @@ from scipy.sparse import block_diag
 __all__ = ["METHODS", "integrate"]
 
 
-def _rk4(rhs, y0, t_grid, *, dt, max_abs, **_):
+def _rk4_floats(f, y0, h, n_steps, record, max_abs):
+    """The same RK4 on Python floats, for one trajectory with a float right-hand side."""
+    y, t = list(y0), 0.0
+    times, states = [0.0], [list(y)]
+    h2, h6 = h / 2, h / 6
+    for k in range(1, n_steps + 1):
+        k1 = f(t, y)
+        k2 = f(t + h2, [a + h2 * b for a, b in zip(y, k1)])
+        k3 = f(t + h2, [a + h2 * b for a, b in zip(y, k2)])
+        k4 = f(t + h, [a + h * b for a, b in zip(y, k3)])
+        y = [a + h6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4)]
+        t = k * h
+        if k % record == 0 or k == n_steps:
+            times.append(t)
+            states.append(y)
+            if not all(abs(v) <= max_abs for v in y):  # also False for NaN
+                break
+    return np.asarray(times), np.asarray(states)[:, None, :], None
+
+
+def _rk4(rhs, y0, t_grid, *, dt, max_abs, scalar_rhs=None, **_):
     t_final = float(t_grid[-1])
     n_steps = int(np.ceil(t_final / dt - 1e-9))
     h = t_final / n_steps
     record = max(1, int(round((len(t_grid) - 1) and n_steps / (len(t_grid) - 1))))
+    if scalar_rhs is not None and y0.shape[0] == 1:
+        return _rk4_floats(scalar_rhs, y0[0].tolist(), h, n_steps, record, max_abs)
     times, states = [0.0], [y0.copy()]
     y, t = y0.copy(), 0.0
     for k in range(1, n_steps + 1):

@@ -56,7 +56,7 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
         Any state beyond this magnitude stops the run with a
         :class:`~tsfuzzy.SimulationError` naming the time and the state.
     fast : bool
-        For one trajectory with "lsoda", evaluate the right-hand side with
+        For one trajectory with "lsoda" or "rk4", evaluate the right-hand side with
         plain floats when the plant, controller and reference offer it (the
         same formulas, :mod:`tsfuzzy._backend`); about 10 times cheaper per call.
 
@@ -111,13 +111,13 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
         return dx
 
     scalar_rhs = None
-    if fast and single and method == "lsoda":
+    if fast and single and method in ("lsoda", "rk4"):
         parts = (getattr(plant, "scalar_dynamics", lambda: None)(), ctrl.scalar_law(), ref.scalar())
         if all(p is not None for p in parts):
             f_plant, law, r_of_t = parts
 
             def scalar_rhs(t, y):
-                ys = y.tolist()
+                ys = y.tolist() if isinstance(y, np.ndarray) else y
                 u, dxc = law(t, ys[:n], ys[n:], r_of_t(t))
                 return f_plant(t, ys[:n], u) + dxc
 
