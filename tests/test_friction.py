@@ -66,7 +66,7 @@ def test_karnopp_mass_sticks_below_breakaway_and_slips_above():
 @pytest.mark.parametrize("v", [-0.05, -2e-3, 5e-4, 1e-3, 0.02, 0.3])
 def test_lugre_steady_state_is_the_stribeck_curve(v):
     """Integrate dz/dt = v - sigma0 |v| z / g(v) here, independently, at constant v."""
-    s0, s1, s2, Fc, Fs, vs = 1e5, math.sqrt(1e5), 0.4, 1.0, 1.5, 1e-3
+    s0, s2, Fc, Fs, vs = 1e5, 0.4, 1.0, 1.5, 1e-3
     g = Fc + (Fs - Fc) * math.exp(-((abs(v) / vs) ** 2))
     sol = solve_ivp(lambda t, z: v - s0 * abs(v) * z / g, (0, 50 * g / (s0 * abs(v))), [0.0],
                     method="Radau", rtol=1e-11, atol=1e-15)

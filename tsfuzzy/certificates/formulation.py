@@ -30,7 +30,7 @@ finitely many LMIs in either case.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cvxpy as cp
 import numpy as np
@@ -85,7 +85,6 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
 
     ``G[i][j]`` may give the closed-loop matrices directly (cvxpy parameters in a sweep).
     """
-    n = setup.n
 
     def jj(j):
         return 0 if setup.common_gain else j
@@ -179,9 +178,7 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
     d, s = scaling.state, scaling.input
     As, Bs, K = rules
     I = np.eye(n)
-    scaled_setup = setup if setup.W is None else Setup(setup.As, setup.Bs, setup.K, setup.common_gain, setup.pairs,
-                                                        setup.max_active, setup.relaxation, setup.degree, setup.E,
-                                                        np.ones_like(setup.W))
+    scaled_setup = setup if setup.W is None else replace(setup, W=np.ones_like(setup.W))
     U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, bmat, G=G)
     psd = [S for spec in setup.relaxation.slacks(r) if spec.psd for S in [slacks[spec.name]]]
     conds = setup.relaxation.conditions(U, slacks, r, setup.pairs, setup.max_active, setup.degree,
@@ -339,8 +336,7 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
     for spec in setup.relaxation.slacks(setup.r):
         if spec.psd:
             slacks[spec.name] = project_psd(slacks[spec.name])
-    check = Setup(setup.As, setup.Bs, np.asarray(K, dtype=float), setup.common_gain, setup.pairs,
-                  setup.max_active, setup.relaxation, setup.degree, setup.E, setup.W)
+    check = replace(setup, K=np.asarray(K, dtype=float))
     rel = check.relaxation
 
     def conditions(As, Bs, K_, E, V, S):

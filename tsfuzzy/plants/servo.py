@@ -190,7 +190,7 @@ class FrictionMass(_FrictionPlant):
         return _mass_quasi_lpv(self)
 
 
-def _theta_variable(fr: LuGre, v_index: int) -> "SchedulingVariable":
+def _theta_variable(fr: LuGre, v_index: int):
     from ..ts.lpv import SchedulingVariable
 
     def bounds(region):

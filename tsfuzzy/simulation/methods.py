@@ -84,11 +84,11 @@ def _lsoda(rhs, y0, t_grid, *, rtol, atol, max_steps, scalar_rhs=None, **_):
     N, d = y0.shape
     band = dict(ml=d - 1, mu=d - 1) if N > 1 else {}
 
-    def flat(t, y):
-        return rhs(t, y.reshape(N, d)).ravel()
-
     if scalar_rhs is not None and N == 1:
         flat = scalar_rhs
+    else:
+        def flat(t, y):
+            return rhs(t, y.reshape(N, d)).ravel()
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ODEintWarning)

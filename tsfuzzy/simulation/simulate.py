@@ -110,16 +110,7 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
             return np.concatenate([dx, ctrl.derivative(t, x, xc, r)], axis=1)
         return dx
 
-    scalar_rhs = None
-    if fast and single and method in ("lsoda", "rk4"):
-        parts = (getattr(plant, "scalar_dynamics", lambda: None)(), ctrl.scalar_law(), ref.scalar())
-        if all(p is not None for p in parts):
-            f_plant, law, r_of_t = parts
-
-            def scalar_rhs(t, y):
-                ys = y.tolist() if isinstance(y, np.ndarray) else y
-                u, dxc = law(t, ys[:n], ys[n:], r_of_t(t))
-                return f_plant(t, ys[:n], u) + dxc
+    scalar_rhs = _float_rhs(plant, ctrl, ref, n) if (fast and single and method in ("lsoda", "rk4")) else None
 
     if atol is None:
         scale = np.asarray(getattr(plant, "state_scale", np.ones(n)), dtype=float)
@@ -146,6 +137,21 @@ def simulate(plant, controller=None, t_final: float = 1.0, *, x0=None, reference
 def _ref_on_grid(ref, t, N):
     vals = ref.evaluate(t[:, None] + np.zeros((1, N)))
     return tuple(np.broadcast_to(v, (len(t), N)) for v in vals)
+
+
+def _float_rhs(plant, ctrl, ref, n):
+    """The closed loop on Python floats when plant, controller and reference all offer it, else None."""
+    parts = (getattr(plant, "scalar_dynamics", lambda: None)(), ctrl.scalar_law(), ref.scalar())
+    if any(p is None for p in parts):
+        return None
+    f_plant, law, r_of_t = parts
+
+    def rhs(t, y):
+        ys = y.tolist() if isinstance(y, np.ndarray) else y
+        u, dxc = law(t, ys[:n], ys[n:], r_of_t(t))
+        return f_plant(t, ys[:n], u) + dxc
+
+    return rhs
 
 
 def _check_divergence(t, Y, names, max_abs, failure):

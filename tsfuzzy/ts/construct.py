@@ -6,7 +6,7 @@ from itertools import product
 
 import numpy as np
 
-from ..exceptions import RegionError, ShapeError
+from ..exceptions import RegionError
 from .lpv import QuasiLPV, check_region
 from .model import Rule, TSModel
 

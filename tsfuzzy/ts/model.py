@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import combinations
 from typing import Callable, Sequence
 
@@ -88,7 +88,6 @@ def pbh_uncontrollable(A, B, names, rtol=1e-9) -> list[UncontrollableMode]:
     n = A.shape[0]
     sc = balance(A[None], B[None])  # a diagonal similarity keeps (un)controllability, and tames 1e-3 vs 1e4
     d = sc.state
-    A_user = A
     A = A / d[:, None] * d[None, :]
     B = B / d[:, None] * sc.input[None, :]
     scale = max(np.linalg.norm(A), np.linalg.norm(B), 1.0)
