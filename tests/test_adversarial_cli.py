@@ -254,6 +254,7 @@ def test_a_contradicting_run_exits_1_and_is_named(tmp_path, monkeypatch, capsys)
     assert "verdict: certified; validation CONTRADICTS the certificate in run(s) 1 of 2: V = " in out
     doc = _json(tmp_path)
     assert doc["verified"] is True and doc["validation"]["verdict"] == "contradicts"
-    assert doc["verdict"] == {"certificate": "certified", "certified": True, "validation": "contradicts",
+    assert doc["verdict"] == {"certificate": "certified", "certified": True, "conditional": False,
+                              "validation": "contradicts",
                               "line": doc["verdict"]["line"], "exit_status": 1}
     assert "exceeds the certified envelope" in doc["validation"]["runs"][0]["detail"]

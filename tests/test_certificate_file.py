@@ -491,3 +491,66 @@ def test_a_tampered_discrete_input_bound_or_sigma_fails(tmp_path, capsys):
                    lambda d: d["bounds"]["discrete"].update(sigma=0.9 * rho)):
         assert main(["verify", write(tmp_path, _tampered(doc, change))]) == 1
         assert "FAILED" in capsys.readouterr().out
+
+
+# --- issue 20: every stated number, and the rounding bound of every definiteness row ---------------------
+def test_p_row_carries_a_rounding_bound_at_the_smallest_tolerance(certs, tmp_path):
+    """P = [[1, a], [a, 1]], a = 1 - 2^-52: its smallest eigenvalue is eps exactly, positive, so a test without
+    a rounding term passes it at tolerance 1e-300; forming and equilibrating P may change entries by ~eps,
+    which can make it indefinite, so the "P > 0" row must not pass: eps - 32 (2 + 10) eps ||P||_F < 0."""
+    eps = np.finfo(float).eps
+    a = 1.0 - eps
+    P = np.array([[1.0, a], [a, 1.0]])
+    assert np.linalg.eigvalsh(P).min() > 0  # (about eps: numpy agrees that it is positive)
+    assert eps - 32 * 12 * eps * np.sqrt(2 + 2 * a * a) < 0  # the hand-computed margin with the bound
+    doc = json.loads(certs["pdc"][1].to_json())
+    doc["P"], doc["tolerance"] = P.tolist(), 1e-300
+    row = next(r for r in recheck_file(json.dumps(doc)).rows if r.label == "P > 0")
+    assert not row.passed and row.margin < 0
+
+
+def test_stated_extents_and_achieved_values_must_agree_both_ways(certs, tmp_path, capsys):
+    """An extent is what the set reaches: sqrt(c (P^-1)_kk), computed here; 1% more or less fails, as does an
+    achieved max |u| = sqrt(c) max ||K_j P^-1/2|| (computed here) moved by 1%."""
+    ts, cert = certs["friction"]
+    doc = json.loads(cert.to_json())
+    Pinv = np.linalg.inv(np.array(doc["P"]))
+    for k, name in enumerate(doc["state_names"]):
+        assert doc["bounds"]["extents"][name] == pytest.approx(np.sqrt(Pinv[k, k]), rel=1e-12)
+        for factor in (1.01, 0.99):
+            bad = json.loads(cert.to_json())
+            bad["bounds"]["extents"][name] *= factor
+            assert main(["verify", write(tmp_path, bad)]) == 1
+            assert f"extent |{name}|" in capsys.readouterr().out
+    K = np.array(doc["gains"])
+    level = 1.0 if doc["evidence"]["x0"] is None and doc["evidence"]["phi"] is None else None
+    if level is not None:
+        reach = max(np.sqrt(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max()) for Kj in K)
+        assert doc["input_bound"]["achieved"] == pytest.approx(reach, rel=1e-9)
+    for factor in (1.01, 0.99):
+        bad = json.loads(cert.to_json())
+        bad["input_bound"]["achieved"] *= factor
+        assert main(["verify", write(tmp_path, bad)]) == 1
+        assert "input bound: achieved" in capsys.readouterr().out
+
+
+def test_stated_margins_are_claims(certs):
+    doc = json.loads(certs["pdc"][1].to_json())
+    assert recheck_file(json.dumps(doc)).passed
+    bad = json.loads(json.dumps(doc))
+    bad["conditions"][1]["margin"] *= 2
+    assert not recheck_file(json.dumps(bad)).passed
+    bad = json.loads(json.dumps(doc))
+    bad["verified_margin"] *= 2
+    assert not recheck_file(json.dumps(bad)).passed
+    bad = json.loads(json.dumps(doc))
+    bad["conditions"].append({"lmi": "U_99", "margin": 1.0})  # a condition no re-check has: not covered, exit 2
+    result = recheck_file(json.dumps(bad))
+    assert not result.supported and "U_99" in result.message
+
+
+def test_an_unconditional_file_saying_conditionally_certified_fails(certs):
+    doc = json.loads(certs["pdc"][1].to_json())
+    doc["status"] = "conditionally certified"  # valid in the schema (a fuzzy-Lyapunov certificate's status)
+    result = recheck_file(json.dumps(doc))
+    assert not result.passed and "conditionally certified" in result.failing

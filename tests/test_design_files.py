@@ -202,6 +202,11 @@ def test_lugre_certified_compares_the_seed_gains(tmp_path):
     assert doc["bounds"]["outputs"]["x"] < 1e-3
     comps = doc["comparisons"]
     assert len(comps) == 2 and all(not c["verified"] for c in comps.values())
+    # the seed's eq. (16)-(17) has no solution at v = 0 (uncontrollable mode 0 along x - z, found by hand from
+    # the rule's A and B): the comparison says so, it is no input error
+    seed = comps["seed TS-LQR (rule-wise LQR, Q = I, R = 1e-3)"]
+    assert seed["status"] == "not certified"
+    assert seed["reasons"][0] == "rule 3 (v=0) has no LQR gain (uncontrollable mode lambda = 0 along x - z)"
     assert all(r["within"] for r in doc["validation"]["runs"])
 
 

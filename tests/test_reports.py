@@ -305,4 +305,7 @@ def test_seed_tslqr_report_says_the_servo_never_moves(tmp_path, capsys):
     assert "<pre" not in page and page.count("<img src=\"data:image/png;base64,") == len(list(tmp_path.glob("*.png")))
     doc = json.loads((tmp_path / "certificate.json").read_text())
     runs = doc["validation"]["runs"][:2]
-    assert [r["setpoint"] for r in runs] == [0.01, 0.1] and max(r["peak_u"] for r in runs) < 1e-3
+    # the v = 0 rule has no LQR gain; its stand-in (the controllable part's LQR) sees x + z only, so from rest it
+    # asks u = K_x r, about 3.5 r V: far below the 55 V (Fs Ra / Km = 15 * 4.58 / 1.25) that breaks stiction
+    assert [r["setpoint"] for r in runs] == [0.01, 0.1] and max(r["peak_u"] for r in runs) < 1.0
+    assert "has no LQR gain" in text and "controllable part" in text

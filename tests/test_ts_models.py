@@ -69,10 +69,23 @@ def test_rulewise_lqr_refuses_the_zero_velocity_rule(servo):
     with pytest.raises(tsf.NotStabilizableError, match=r"v=0.*x - z"):
         tsf.rulewise_lqr(ts, np.eye(4), [[1e-3]])
     gains = tsf.rulewise_lqr(ts, np.eye(4), [[1e-3]], allow_unstabilizing=True)
-    assert gains.stabilizing == (True, False, True)
-    # python-control's closed loop of that rule has an eigenvalue at (numerically) zero
-    lam = gains.closed_loop_eigenvalues[1]
-    assert np.min(np.abs(lam)) < 1e-9
+    assert gains.stabilizing == (True, False, True) and gains.no_lqr == (False, True, False)
+    assert "has no LQR gain" in gains.reasons[1] and "controllable part" in gains.reasons[1]
+    # its stand-in, by hand: the uncontrollable direction is x - z (w = (1, 0, 0, -1): w^T A = 0, w^T B = 0),
+    # so the controllable part lives on the basis (x + z)/sqrt 2, v, i; scipy's Riccati solution there
+    from scipy.linalg import solve_continuous_are
+
+    A, B = ts.rules[1].A, ts.rules[1].B
+    Vc = np.array([[1, 0, 0, 1], [0, np.sqrt(2), 0, 0], [0, 0, np.sqrt(2), 0]]).T / np.sqrt(2)
+    Ac, Bc = Vc.T @ A @ Vc, Vc.T @ B
+    Pc = solve_continuous_are(Ac, Bc, Vc.T @ Vc, 1e-3 * np.eye(1))
+    K_hand = (Bc.T @ Pc / 1e-3) @ Vc.T
+    K = np.asarray(gains)[1]
+    np.testing.assert_allclose(K, K_hand, rtol=1e-6)
+    assert K[0, 0] == pytest.approx(K[0, 3], rel=1e-9)  # blind to x - z, which no input moves
+    lam = np.sort_complex(gains.closed_loop_eigenvalues[1])
+    expected = np.sort_complex(np.r_[np.linalg.eigvals(Ac - Bc @ (Bc.T @ Pc / 1e-3)), 0.0])
+    np.testing.assert_allclose(lam, expected, atol=1e-6 * np.abs(expected).max())
 
 
 @pytest.mark.parametrize("Q, R, match", [(-np.eye(4), [[1.0]], "semidefinite"), (np.eye(4), [[0.0]], "definite"),

@@ -18,7 +18,7 @@ from .exceptions import ParameterError, ShapeError
 
 __all__ = [
     "check_parameter", "check_matrix", "check_finite_array", "check_real", "check_integer",
-    "check_tolerance", "check_decay_rate", "check_degree", "check_choice", "check_vector",
+    "check_tolerance", "check_decay_rate", "check_degree", "check_choice", "check_vector", "check_names",
     "MAX_TOLERANCE", "MAX_DEGREE",
 ]
 
@@ -229,3 +229,28 @@ def check_matrix(name: str, value: Any, shape: tuple[int | None, ...]) -> np.nda
     if arr.ndim != len(shape) or any(s is not None and s != f for s, f in zip(shape, arr.shape)):
         raise ShapeError(f"{name} must have shape {expected}, found {arr.shape}")
     return arr
+
+
+def check_names(name: str, names: Any, count: int | None = None) -> tuple[str, ...]:
+    """``names`` as a tuple of distinct, non-empty strings (``count`` of them when given), else ShapeError.
+
+    A bare string is refused (``"xv"`` would be read as the names "x" and "v"), as are repeated names: states
+    and inputs are looked up by name (regions, outputs, ``state("x")``), so two with one name are ambiguous.
+
+    Examples
+    --------
+    >>> check_names("state_names", ["x", "v"], 2)
+    ('x', 'v')
+    """
+    if isinstance(names, (str, bytes)) or not isinstance(names, Iterable):
+        raise ShapeError(f"{name} must be a sequence of names, e.g. ['x', 'v'], got {names!r}")
+    out = tuple(names)
+    if not all(isinstance(s, str) and s for s in out):
+        raise ShapeError(f"{name} must hold non-empty strings, got {names!r}")
+    repeated = sorted({s for s in out if out.count(s) > 1})
+    if repeated:
+        raise ShapeError(f"{name} = {list(out)} repeats {', '.join(repr(s) for s in repeated)}: names must be "
+                         "unique (they are looked up by name); rename the repeated ones")
+    if count is not None and len(out) != count:
+        raise ShapeError(f"{name} has {len(out)} names for {count} {name.split('_')[0]}s")
+    return out

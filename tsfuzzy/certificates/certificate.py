@@ -15,7 +15,10 @@ from .certificate_schema import (CERTIFICATE_FIELDS, CERTIFICATE_SCHEMA, SCHEMA_
                                  validate_certificate_document, write_certificate_document)
 from .evidence import Evidence, as_array
 
-__all__ = ["Certificate", "CERTIFICATE_SCHEMA", "CertificateFileError"]
+__all__ = ["Certificate", "CERTIFICATE_SCHEMA", "CertificateFileError", "CONDITIONAL"]
+
+#: the status of a certificate that rests on an assumption sampled, not proved (``conditional``)
+CONDITIONAL = "conditionally certified"
 
 
 def _num(x):
@@ -63,7 +66,8 @@ class Certificate:
         True only when every LMI passed the independent numpy re-check in the
         user's coordinates (:mod:`tsfuzzy.certificates.verify`).
     status : str
-        "certified", "not certified", "solver inaccurate" or "solver error".
+        "certified", "conditionally certified" (verified, but resting on a sampled assumption: see
+        ``conditional``), "not certified", "solver inaccurate" or "solver error".
     reasons : tuple of str
         Why it is not certified (empty when it is), and caveats.
     P : ndarray or None
@@ -264,8 +268,9 @@ class Certificate:
     @property
     def conditional(self) -> bool:
         """True when the claim rests on an assumption sampled, not proved: a fuzzy Lyapunov function's
-        bound |dh_k/dt| <= phi_k on its level set (:mod:`tsfuzzy.certificates.fuzzy_lyapunov`)."""
-        return self.kind == "fuzzy-lyapunov"
+        bound |dh_k/dt| <= phi_k on its level set (:mod:`tsfuzzy.certificates.fuzzy_lyapunov`); its file's
+        ``status`` (and a design file's ``verdict``) then says "conditionally certified"."""
+        return self.kind == "fuzzy-lyapunov" or self.status == CONDITIONAL
 
     def _verdict(self) -> str:
         if self.verified:

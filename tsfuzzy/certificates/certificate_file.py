@@ -8,10 +8,20 @@ invariant ellipsoid), of :mod:`~tsfuzzy.certificates.saturation` (the
 saturated loop), or of the L2-gain, guaranteed-cost and discrete-time
 families (:func:`~tsfuzzy.certificates.hinf.file_rows`,
 :mod:`~tsfuzzy.certificates.family_files`), with the definiteness test of
-:mod:`~tsfuzzy.certificates.verify`; then every bound the certificate states
-(input and output bounds, the ellipsoid's output bounds and extents, the
-region-of-attraction level, the gain bound) is recomputed from P and the
-gains. The stored ``verified`` flag and margins are never read.
+:mod:`~tsfuzzy.certificates.verify` (every row with its rounding bound,
+:func:`~tsfuzzy.certificates.verify.rounding_error`); then every number the
+certificate states is recomputed from P and the gains: a stated bound (input,
+output, the ellipsoid's, the gain bound) may be looser than the recomputed
+one, never tighter; a level (region of attraction, linear region) may be
+below the largest one the file proves, never above; a stated extent or
+achieved value must agree with the recomputed one (:func:`agreement_row`: an
+extent says what the set reaches, so an understatement is as false as an
+overstatement); the
+stated margins of ``conditions`` must not exceed the recomputed ones
+(:func:`~tsfuzzy.certificates.file_claims.stated_margin_rows`). The stored
+``verified`` flag is never trusted. :func:`recheck_file` also re-checks a
+design run's records beside the certificate (nested certificates whole,
+:mod:`~tsfuzzy.certificates.report_fields`).
 
 What the file cannot prove: that its rules are the plant's (the scope says
 what they model), and which rules fire together (``pairs``, ``max_active``):
@@ -31,15 +41,14 @@ from ..lmi.scaling import Scaling
 from .certificate import Certificate
 from .common import start_level
 from .formulation import Setup, recheck
-from .saturation import SaturatedSolution, recheck_saturated
-from .verify import definiteness_margin
+from .saturation import SaturatedSolution, output_bound_condition, recheck_saturated
 
-__all__ = ["RecheckRow", "FileRecheck", "recheck_file", "recheck_certificate"]
+__all__ = ["RecheckRow", "FileRecheck", "recheck_file", "recheck_certificate", "agreement_row"]
 
 _EPS = float(np.finfo(float).eps)
 #: relative slack of the bounds the library itself allows (design.py, saturation.py)
 _BOUND_SLACK = 1e-6
-#: relative slack of a claim recomputed from P (extents, levels, ellipsoid bounds)
+#: relative slack of a claim recomputed from P (extents, levels, ellipsoid bounds, achieved values)
 _CLAIM_SLACK = 1e-9
 
 
@@ -79,7 +88,13 @@ class FileRecheck:
     message : str
         One line: the verdict and, when it fails, why.
     supported : bool
-        False when this kind of certificate cannot be re-checked from its file (``tsfuzzy verify`` exits 2).
+        False when this kind of certificate cannot be re-checked from its file, or when the file states
+        something the re-check does not cover (``unchecked``): ``tsfuzzy verify`` exits 2.
+    unchecked : tuple of str
+        Each stated field (or nested certificate) the re-check does not cover, and why.
+    not_claims : tuple of str
+        The fields read as records or premises, not as claims re-checked (the solver's own numbers, the
+        validation runs, the model's region), each with why (:mod:`~tsfuzzy.certificates.report_fields`).
     """
 
     passed: bool
@@ -89,11 +104,26 @@ class FileRecheck:
     failing: str | None
     message: str
     supported: bool = True
+    unchecked: tuple = ()
+    not_claims: tuple = ()
 
     @property
     def margins(self) -> dict:
         """{label: margin} of every condition."""
         return {r.label: r.margin for r in self.rows}
+
+
+def agreement_row(label: str, stated: float, exact: float, slack: float = _CLAIM_SLACK) -> RecheckRow:
+    """A stated value that must equal the one recomputed from the file, to ``slack`` relative, either way.
+
+    For values, not bounds: an extent (what a set reaches), an achieved max |u|, a rate or level copied
+    from a nested certificate. Passes iff |stated - exact| <= slack max(|exact|, 1e-300).
+    """
+    stated, exact = float(stated), float(exact)
+    gap = abs(stated - exact) / max(abs(exact), 1e-300) if np.isfinite(stated) and np.isfinite(exact) else np.inf
+    if stated == exact:
+        gap = 0.0
+    return RecheckRow(f"{label}: stated {stated:.9g}, recomputed {exact:.9g}", slack - gap, 0.0)
 
 
 def recheck_file(path: str | Path) -> FileRecheck:
@@ -124,11 +154,19 @@ def recheck_file(path: str | Path) -> FileRecheck:
     >>> recheck_file(tsf.certify(ts, np.zeros((2, 1, 2))).to_json()).passed
     True
     """
-    return recheck_certificate(Certificate.from_json(path))
+    from .certificate import _load
+    from .certificate_schema import CERTIFICATE_FIELDS, validate_certificate_document
+    from .report_fields import recheck_report_fields
+
+    doc = _load(path)
+    validate_certificate_document(doc)
+    cert = Certificate.from_dict({k: v for k, v in doc.items() if k in CERTIFICATE_FIELDS})
+    return recheck_report_fields(doc, cert, recheck_certificate(cert))
 
 
 def recheck_certificate(cert: Certificate) -> FileRecheck:
-    """:func:`recheck_file` for a :class:`~tsfuzzy.Certificate` object (its stored margins are not used)."""
+    """:func:`recheck_file` for a :class:`~tsfuzzy.Certificate` object (its stored margins are claims re-checked,
+    never trusted; a design run's records beside it are :func:`recheck_file`'s)."""
     ev = cert.evidence
     if cert.P is None or cert.gains is None or (ev is None and not cert.verified):
         why = cert.reasons[0] if cert.reasons else "no reason recorded"
@@ -152,26 +190,39 @@ def recheck_certificate(cert: Certificate) -> FileRecheck:
                 cert, data))
             if rows and rows[0].passed and cert.region_of_attraction is not None:  # row 0: P > 0
                 Pinv = np.linalg.inv(data.P)
-                if cert.region_of_attraction["level"] > 0:
-                    rows.append(_region_level_row(cert, Pinv))
+                rows.append(_region_level_row(cert, Pinv))
                 rows += _extent_rows(cert, Pinv)
         else:
             rows = _pdc_rows(cert, data) if ev.lmis == "pdc" else _saturated_rows(cert, data)
-    from .file_claims import structure_rows, unproved_claims  # (they use this module's RecheckRow)
+    from .file_claims import stated_margin_rows, structure_rows, unproved_claims  # (they use RecheckRow)
 
-    rows = list(rows) + unproved_claims(cert, ev.lmis) + structure_rows(cert, data)
+    rows = list(rows)
+    stated, unmatched = stated_margin_rows(cert, rows)
+    rows += unproved_claims(cert, ev.lmis) + structure_rows(cert, data) + stated
+    return finish(cert, ev.lmis, rows, tuple(unmatched))
+
+
+def finish(cert: Certificate, lmis: str, rows: list, unchecked: tuple = (), not_claims: tuple = ()) -> FileRecheck:
+    """The :class:`FileRecheck` of ``rows``: the first failing row, or the smallest LMI margin; ``unchecked``
+    fields make it unsupported (``tsfuzzy verify`` exits 2 and names them)."""
     failing = next((r for r in rows if not r.passed), None)
-    if failing is None:
-        lmis = [r for r in rows if r.threshold == cert.tolerance] or list(rows)
-        worst = min(lmis, key=lambda r: r.margin)
+    if not rows:
+        msg = "nothing re-checked"
+    elif failing is None:
+        conds = [r for r in rows if r.threshold == cert.tolerance] or list(rows)
+        worst = min(conds, key=lambda r: r.margin)
         msg = (f"verified: all {len(rows)} conditions pass the numpy re-check from the file (smallest LMI "
                f"margin {worst.margin:.3e} >= tolerance {cert.tolerance:g}, at {worst.label})")
         if not cert.verified:
             msg += f"; note: the file itself says {cert.status!r}"
     else:
         msg = f"FAILED: {failing.label}: margin {failing.margin:.3e} < {failing.threshold:g}"
-    return FileRecheck(failing is None, cert.kind, ev.lmis, tuple(rows), None if failing is None else failing.label,
-                       msg)
+    if unchecked:
+        msg = (f"cannot re-check the whole file: {len(unchecked)} stated item(s) not covered by the re-check: "
+               + "; ".join(unchecked) + f" (the rest: {msg})")
+    return FileRecheck(bool(rows) and failing is None and not unchecked, cert.kind, lmis, tuple(rows),
+                       None if failing is None else failing.label, msg, supported=not unchecked,
+                       unchecked=tuple(unchecked), not_claims=tuple(not_claims))
 
 
 # --- the file's arrays, checked to fit together ------------------------------------------------------
@@ -311,10 +362,12 @@ def _pdc_rows(cert: Certificate, data: _Data) -> list:
         return out
     if cert.input_bound is not None:
         level = _start_level(cert, data.P, "input_bound")
-        achieved = np.sqrt(level) * max(np.sqrt(max(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max(), 0.0)) for Kj in data.K)
+        achieved = input_reach(data.K, Pinv, level)
         req = float(cert.input_bound["requested"])
         out.append(RecheckRow(f"input bound max |u| <= {req:g} on x^T P x <= {level:.6g}",
                               1.0 - achieved / (req * (1 + _BOUND_SLACK)), 0.0))
+        out.append(agreement_row("input bound: achieved max |u| on the ellipsoid", cert.input_bound["achieved"],
+                                 achieved))
     if cert.output_bound is not None:
         c = ev.output_bound_row
         if c is None:
@@ -324,11 +377,19 @@ def _pdc_rows(cert: Certificate, data: _Data) -> list:
         achieved = float(np.sqrt(level * max(float(c @ Pinv @ c), 0.0)))
         out.append(RecheckRow(f"output bound max |{cert.output_bound['output']}| <= {lam:g} from x0",
                               1.0 - achieved / (lam * (1 + _BOUND_SLACK)), 0.0))
+        out.append(agreement_row(f"output bound: achieved max |{cert.output_bound['output']}| from x0",
+                                 cert.output_bound["achieved"], achieved))
     if cert.bounds is not None:
         out.append(_ellipsoid_bound_row(cert, ev.output_row, Pinv))
-    if cert.region_of_attraction is not None and cert.region_of_attraction["level"] > 0:
+    if cert.region_of_attraction is not None:
         out.append(_region_level_row(cert, Pinv))
     return out + _extent_rows(cert, Pinv)
+
+
+def input_reach(K: np.ndarray, Pinv: np.ndarray, level: float) -> float:
+    """max_j max |u| = |K_j x| on x^T P x <= level: sqrt(level) max_j ||K_j P^-1/2||_2 (the stated "achieved")."""
+    return float(np.sqrt(max(level, 0.0)) * max(np.sqrt(max(float(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max()), 0.0))
+                                                for Kj in K))
 
 
 def _rate(cert: Certificate) -> float:
@@ -371,25 +432,27 @@ def _region_level_row(cert: Certificate, Pinv) -> RecheckRow:
 
 
 def _extent_rows(cert: Certificate, Pinv) -> list:
-    """Stated half-widths of the ellipsoids: at least sqrt(level (P^-1)_kk)."""
+    """Stated half-widths of the ellipsoids: each must be sqrt(level (P^-1)_kk), to _CLAIM_SLACK either way.
+
+    An extent states what the set reaches (the pendulum's region of attraction reaches 37 degrees): an
+    overstatement claims states the certificate does not cover, an understatement hides states it does
+    cover, so both fail (one row per stated extent).
+    """
     out = []
     names = list(cert.state_names)
     sets = []
     if cert.bounds is not None:
-        sets.append(("the invariant ellipsoid", 1.0, cert.bounds.get("extents") or {}))
+        sets.append(("the invariant ellipsoid x^T P x <= 1", 1.0, cert.bounds.get("extents") or {}))
     roa = cert.region_of_attraction
-    if roa is not None and roa["level"] > 0:
-        sets.append(("the region of attraction", float(roa["level"]), roa.get("extents") or {}))
+    if roa is not None:
+        level = float(roa["level"])
+        sets.append((f"the region of attraction x^T P x <= {level:.6g}", level, roa.get("extents") or {}))
     for what, level, ext in sets:
-        worst = np.inf
         for name, e in ext.items():
             if name not in names:
                 raise _bad("extents", f"names {name!r}, not a state of {names}")
             k = names.index(name)
-            exact = float(np.sqrt(level * Pinv[k, k]))
-            worst = min(worst, (float(e) * (1 + _CLAIM_SLACK) - exact) / max(exact, 1e-300))
-        if ext:
-            out.append(RecheckRow(f"stated extents of {what}", worst, 0.0))
+            out.append(agreement_row(f"extent |{name}| of {what}", e, np.sqrt(max(level, 0.0) * Pinv[k, k])))
     return out
 
 
@@ -452,16 +515,13 @@ def _saturated_claims(cert: Certificate, data: _Data, level: float, d: np.ndarra
         if c is None or len(outputs) != 1:
             raise _bad("bounds/outputs", f"{outputs} must state one output, with its row in evidence/output_row")
         (name, bound), = outputs.items()
-        n = data.n
-        Mb = np.block([[np.array([[float(bound) ** 2]]), c[None, :]], [c[:, None], data.P]])
-        margin = definiteness_margin(Mb, np.concatenate([[1.0 / float(bound)], d]),
-                                     32 * (n + 11) * _EPS * np.abs(Mb))
-        out.append(RecheckRow(f"output bound |{name}| <= {float(bound):.6g}: [[b^2, c], [c^T, P]] >= 0", margin,
-                              cert.tolerance))
+        label, margin = output_bound_condition(data.P, c, float(bound), name, d)  # [[b^2, c], [c^T, P]] >= 0
+        out.append(RecheckRow(label, margin, cert.tolerance))
     if cert.gain_bound is not None:
         kappa = float(cert.gain_bound["requested"])
         achieved = max(float(np.linalg.norm(Kj, 2)) for Kj in data.K)
         out.append(RecheckRow(f"||K_j||_2 <= gain_bound {kappa:g}", (kappa - achieved * (1 + 1e-10)) / kappa, 0.0))
+        out.append(agreement_row("gain bound: achieved max_j ||K_j||_2", cert.gain_bound["achieved"], achieved))
     if ev is not None and ev.x0 is not None:
         v = float(ev.x0 @ data.P @ ev.x0)
         out.append(RecheckRow("x0 inside the region of attraction", 1.0 - v / (level * (1 - 1e-9)), 0.0))

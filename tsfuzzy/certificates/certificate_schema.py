@@ -7,7 +7,9 @@ generated from it: every field required, no other field allowed, at every
 object level the certificate defines. A design run's ``certificate.json``
 adds the run's own records (:data:`REPORT_FIELDS`: the design's name, its
 validation, verdict, comparisons and final-error certificate), optional
-and open inside, since they are not part of what is re-checked.
+and open inside; ``tsfuzzy verify`` re-checks the comparisons and the final
+certificate whole, checks the verdict against the file, and names each
+field it reads as a record (:mod:`tsfuzzy.certificates.report_fields`).
 """
 
 from __future__ import annotations
@@ -37,7 +39,10 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
     "tsfuzzy_version": {"type": "string", "description": "the tsfuzzy that made the certificate"},
     "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov"]},
     "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
-    "status": {"enum": ["certified", "not certified", "solver inaccurate", "solver error"]},
+    "status": {"enum": ["certified", "conditionally certified", "not certified", "solver inaccurate", "solver error"],
+               "description": "conditionally certified: the claim rests on an assumption sampled, not proved "
+                              "(a fuzzy Lyapunov function's |dh_k/dt| <= phi_k); files of tsfuzzy before it "
+                              "said 'certified' there, their kind tells"},
     "reasons": _NAMES,
     "relaxation": _strict({"name": {"type": "string"}, "reference": {"type": "string"},
                            "degree": {"type": "integer", "minimum": 0, "maximum": 100}}),
@@ -99,7 +104,14 @@ REPORT_FIELDS: dict[str, dict] = {
     "validation": {"type": "object", "description": "the validation runs on the true plant"},
     "verdict": {"type": "object", "description": "the run's verdict line and exit status"},
     "comparisons": {"type": "object", "additionalProperties": {"$ref": "#/$defs/certificate"}},
-    "final": {"type": "object", "description": "the final-error certificate of a tracking design"},
+    "final": {"type": "object", "additionalProperties": False,
+              "required": ["status", "verified", "bound", "output", "applies_after_move"],
+              "description": "the final-error certificate of a tracking design: the certificate whole (files before "
+                             "it was written are read, not re-checked), the bound, rate, level and reach it gives",
+              "properties": {"certificate": {"$ref": "#/$defs/certificate"}, "status": {"type": "string"},
+                             "verified": {"type": "boolean"}, "bound": _NUM_OR_NULL, "output": {"type": "string"},
+                             "applies_after_move": {"type": "boolean"}, "alpha": _NUMBER, "level": _NUMBER,
+                             "reach": _NUMBER, "P": _MATRIX}},
 }
 
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..lmi.scaling import Scaling, candidate_scalings
 from ..lmi.solvers import solve
-from .verify import check_negative, definiteness_margin, project_psd
+from .verify import check_negative, definiteness_margin, project_psd, rounding_error
 
 __all__ = ["Problem", "search", "bound", "recheck_cost", "scalings", "iterated_balance", "weight_scaling", "DELTAS",
            "FREE_CAP", "BRACKET"]
@@ -264,10 +264,10 @@ def recheck_cost(prob: Problem, sc: Scaling, P, K, slacks, tolerance: float):
 
     main = conds(False)
     mags = [np.maximum(np.abs(a), np.abs(b)) for (_, a), (_, b) in zip(conds(True, 1.0), conds(True, -1.0))]
-    errors = [32 * (M.shape[0] + 10) * _EPS * M for M in mags]
+    errors = [rounding_error(M) for M in mags]
     ok, worst, rows = check_negative(main, tolerance, congruence=np.concatenate([sc.state, sc.input]),
                                      errors=errors)
-    pm = definiteness_margin(P, sc.state)
+    pm = definiteness_margin(P, sc.state, rounding_error(P))
     return ok and pm >= tolerance, min(worst, pm), [("P > 0", pm)] + list(rows)
 
 
@@ -287,7 +287,7 @@ def _bracket(center, prob, out) -> float | None:
     if not _interior(center, FREE_CAP, prob, out) or center["f"].value is None:
         return None
     hi = max(float(center["f"].value), 1e-300)
-    lo = None
+    lo: float | None = None
     for _ in range(30):  # down by decades until no strictly feasible point is left
         if not _interior(center, hi / 10, prob, out):
             lo = hi / 10
@@ -295,14 +295,15 @@ def _bracket(center, prob, out) -> float | None:
         hi = min(hi / 10, max(float(center["f"].value), 1e-300))
     if lo is None:
         return hi
-    while hi / lo > BRACKET:
-        mid = np.sqrt(hi * lo)
+    low: float = lo  # (a float from here on)
+    while hi / low > BRACKET:
+        mid = np.sqrt(hi * low)
         if _interior(center, mid, prob, out):
             hi = mid
         else:
-            lo = mid
-    out["bracket"] = (lo, hi)
-    return lo
+            low = mid
+    out["bracket"] = (low, hi)
+    return low
 
 
 def _centered_points(prob, sc, K, out):

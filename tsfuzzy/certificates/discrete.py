@@ -127,7 +127,7 @@ def _solve(prob: _Problem, sigma: float, sc: Scaling):
     t = cp.Variable()
     Z = cp.Variable((n, n), symmetric=True)  # P~ (analysis) or X~ = P~^-1 (synthesis)
     S = cp.Variable((n, n), symmetric=True) if relaxed else None  # Q~ or Y~ = X~ Q~ X~
-    slack = S if S is not None else np.zeros((n, n))
+    slack: Any = S if S is not None else np.zeros((n, n))
     Ms = [cp.Variable((m, n)) for _ in range(1 if prob.common else r)] if synthesis else None
     cons = [] if S is None else [S >> 0]
     I2 = np.eye(2 * n)
@@ -302,7 +302,7 @@ def _check(ts: TSModel, synthesis: bool, relaxation, options: dict) -> tuple[Any
         raise ParameterError("input_bound is a synthesis option for discrete-time models (with x0 or phi)")
     T = float(ts.sampling_time)  # type: ignore[arg-type]
     rate = args.decay_rate
-    sigma = None if rate is None else ("max" if rate == "max" else float(np.exp(-float(rate) * T)))
+    sigma: float | str | None = None if rate is None else ("max" if rate == "max" else float(np.exp(-float(rate) * T)))
     return args, sigma
 
 

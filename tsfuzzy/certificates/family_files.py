@@ -31,7 +31,6 @@ from .certificate import Certificate
 
 __all__ = ["cost_file_rows", "discrete_file_rows"]
 
-_EPS = float(np.finfo(float).eps)
 #: relative slack of a claim recomputed from P
 _CLAIM_SLACK = 1e-9
 #: relative agreement of a stated decay rate with -ln(sigma) / T
@@ -136,7 +135,7 @@ def discrete_file_rows(cert: Certificate, data) -> list:
     from .common import start_level
     from .discrete import DISCRETE_RELAXATIONS
     from .discrete_recheck import recheck_discrete
-    from .verify import definiteness_margin
+    from .verify import definiteness_margin, rounding_error
 
     ev, rec = cert.evidence, (cert.bounds or {}).get("discrete")
     if ev is None or not isinstance(rec, dict):
@@ -164,13 +163,19 @@ def discrete_file_rows(cert: Certificate, data) -> list:
             raise _bad("input_bound", "needs evidence/x0 or evidence/phi (the level set it holds on) and a "
                                       "requested bound > 0")
     sc = _scaling(cert, n, m)
-    out = [_row("P > 0", definiteness_margin(data.P, sc.state, 32 * (n + 10) * _EPS * np.abs(data.P)),
+    out = [_row("P > 0", definiteness_margin(data.P, sc.state, rounding_error(data.P)),
                 cert.tolerance)]
     _, _, rows = recheck_discrete(data.A, data.B, data.K, data.P, Q, sigma, () if common else tuple(ev.pairs),
                                   int(ev.max_active), common, cert.tolerance, mu=mu, level=level,
                                   state_scale=sc.state)
     out += [_row(str(label), mg, cert.tolerance) for label, mg in rows]
     if relaxed:
-        w = np.linalg.eigvalsh(Q)
-        out.append(_row("slack Q >= 0 (tanaka1998)", float(w.min()), 0.0))
+        w = np.linalg.eigvalsh(Q)  # less LAPACK's eigenvalue error, ~n eps ||Q|| (the solve adds 4 n eps ||Q|| I)
+        out.append(_row("slack Q >= 0 (tanaka1998)", float(w.min()) - 2 * n * np.finfo(float).eps *
+                        float(np.abs(w).max()), 0.0))
+    if cert.input_bound is not None and level is not None and out[0].passed:
+        from .certificate_file import agreement_row, input_reach
+
+        out.append(agreement_row("input bound: achieved max |u| on the ellipsoid", cert.input_bound["achieved"],
+                                 input_reach(data.K, np.linalg.inv(data.P), level)))
     return out + _sampling_rows(cert, T, sigma)

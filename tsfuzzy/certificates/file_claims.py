@@ -6,16 +6,27 @@ never saw) claims more than it proves: each such claim is a failing row.
 So is a rule structure that contradicts itself (pairs with max_active 1,
 evidence and model records that disagree) and a region that excludes the
 equilibrium. Found by adversarial reads of the re-check from the file.
+
+The file's own record of its re-check is a claim too (:func:`stated_margin_rows`):
+each ``conditions`` entry states that its LMI holds with at least that margin,
+so it must not exceed the margin recomputed here for the same label, and
+``verified_margin`` must be the smallest of them.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from .certificate import Certificate
 from .certificate_file import RecheckRow
 
-__all__ = ["unproved_claims", "structure_rows"]
+__all__ = ["unproved_claims", "structure_rows", "stated_margin_rows", "MARGIN_SLACK"]
+
+#: how far a stated margin may exceed the recomputed one: absolute, and relative (a file of an older
+#: tsfuzzy may have been re-checked without the rounding term of the "P > 0" row, ~1e-13)
+MARGIN_SLACK = (1e-12, 1e-9)
 
 #: the claims each family of LMIs re-checks (a file that states any other claims more than it proves)
 _PROVED: dict[str, frozenset] = {
@@ -45,6 +56,9 @@ def unproved_claims(cert: Certificate, family: str) -> list:
         rows.append(RecheckRow(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs "
                                "certify a quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')",
                                -1.0, 0.0))
+    if cert.status == "conditionally certified":
+        rows.append(RecheckRow(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional "
+                               "(only a fuzzy-lyapunov certificate rests on a sampled assumption)", -1.0, 0.0))
     if cert.kind == "invariant-ellipsoid" and cert.decay_rate is not None:
         rows.append(RecheckRow("the file claims a decay rate for an invariant-ellipsoid certificate "
                                "(its rate is bounds/alpha)", -1.0, 0.0))
@@ -63,8 +77,17 @@ def structure_rows(cert: Certificate, data: Any) -> list:
     rows = [RecheckRow(f"rule structure: pairs {sorted(pairs)} of {r} rules with max_active {ev.max_active}",
                        0.0 if ok else -1.0, 0.0)]
     model = cert.model or {}
-    if model.get("pairs") is not None:
-        same = {tuple(sorted(p)) for p in model["pairs"]} == pairs and model.get("max_active") == ev.max_active
+    rows.append(RecheckRow(f"the model record's {model.get('rules')} rules and states {model.get('states')} are "
+                           f"the evidence's {r} rules and states {list(cert.state_names)}",
+                           0.0 if model.get("rules") == r and list(model.get("states", [])) == list(cert.state_names)
+                           else -1.0, 0.0))
+    dist = model.get("disturbance")
+    if isinstance(dist, dict) and data.w_max is not None:
+        same = np.array_equal(np.asarray(dist["w_max"], dtype=float).ravel(), np.asarray(data.w_max).ravel())
+        rows.append(RecheckRow("the model record's w_max is the evidence's", 0.0 if same else -1.0, 0.0))
+    if model.get("pairs") is not None or "max_active" in model:
+        same = model.get("max_active") == ev.max_active and (
+            model.get("pairs") is None or {tuple(sorted(p)) for p in model["pairs"]} == pairs)
         rows.append(RecheckRow("rule structure: evidence and model record agree", 0.0 if same else -1.0, 0.0))
     for name, (lo, hi) in (cert.region or {}).items():
         rows.append(RecheckRow(f"region {name} in [{lo:g}, {hi:g}] contains the equilibrium 0",
@@ -78,3 +101,38 @@ def structure_rows(cert: Certificate, data: Any) -> list:
             rows.append(RecheckRow(f"the ellipsoid's box holds the region's {name} bound", 0.0 if held else -1.0,
                                    0.0))
     return rows
+
+
+def stated_margin_rows(cert: Certificate, rows: list) -> tuple[list, list]:
+    """The file's ``conditions`` and ``verified_margin`` against the recomputed ``rows``; (rows, unmatched).
+
+    A stated margin m of condition L claims L holds with margin >= m: it fails when m exceeds the margin
+    recomputed for L by more than :data:`MARGIN_SLACK` (a smaller stated margin is a weaker, true claim).
+    ``verified_margin`` must be the smallest stated margin of the LMIs (the rows whose pass mark is the
+    tolerance), and, in a verified file, at least its tolerance. ``unmatched`` names each stated condition
+    no recomputed row has the label of (the re-check does not cover it: ``tsfuzzy verify`` exits 2).
+    """
+    recomputed = {r.label: r for r in rows}
+    out, unmatched = [], []
+    absolute, relative = MARGIN_SLACK
+    for label, stated in cert.conditions:
+        if label not in recomputed:
+            unmatched.append(f"conditions: {label!r} (no condition of the re-check has this label)")
+            continue
+        exact = recomputed[label].margin
+        out.append(RecheckRow(f"stated margin {stated:.6g} of {label} <= its recomputed margin {exact:.6g}",
+                              exact + absolute + relative * abs(exact) - float(stated), 0.0))
+    if cert.verified_margin is not None:
+        if not cert.conditions:
+            unmatched.append("verified_margin (the file states no conditions it is the smallest margin of)")
+        else:  # the LMIs' margins (a row with its own pass mark, as sum beta <= alpha, is not one)
+            lmis = [float(m) for lab, m in cert.conditions
+                    if lab in recomputed and recomputed[lab].threshold == cert.tolerance] or [
+                float(m) for _, m in cert.conditions]
+            smallest = min(lmis)
+            out.append(RecheckRow(f"verified_margin {cert.verified_margin:.6g} is the smallest stated LMI margin "
+                                  f"{smallest:.6g}", 0.0 if float(cert.verified_margin) == smallest else -1.0, 0.0))
+        if cert.verified:  # a verified file's own smallest margin passes its own pass mark
+            out.append(RecheckRow(f"verified_margin {cert.verified_margin:.6g} >= the file's tolerance "
+                                  f"{cert.tolerance:g}", float(cert.verified_margin) - float(cert.tolerance), 0.0))
+    return out, unmatched

@@ -42,7 +42,7 @@ from ..lmi.relaxations import Relaxation
 from ..lmi.solvers import solve
 from ..lmi.scaling import Scaling, balance
 from .congruence import synthesis_congruence_margins
-from .verify import check_negative, definiteness_margin, project_psd
+from .verify import check_negative, definiteness_margin, project_psd, rounding_error
 
 if TYPE_CHECKING:
     import cvxpy as cp
@@ -545,8 +545,7 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
                    {k: np.abs(v) for k, v in slacks.items()}),
         conditions(np.abs(check.As), -np.abs(check.Bs), np.abs(K_check), absE, np.abs(P),
                    {k: -np.abs(v) for k, v in slacks.items()}))]
-    eps = np.finfo(float).eps
-    errors = [32 * (M.shape[0] + 10) * eps * M for M in mags]
+    errors = [rounding_error(M) for M in mags]
     # a second, independent diagonal congruence: numpy's balancing of the user's rules
     # (x = D x~, and w = W w~ for the disturbance); either equilibration may prove definiteness
     d = balance(setup.As, setup.Bs).state
@@ -557,6 +556,6 @@ def recheck(setup: Setup, P, K, slacks, alpha: float, tolerance: float, *, from_
         rows = [(label, max(m, float(m2))) for (label, m), m2 in zip(rows, again)]
         worst = min((m for _, m in rows), default=np.inf)
         ok = worst >= tolerance
-    pm = definiteness_margin(P, d)
+    pm = definiteness_margin(P, d, rounding_error(P))
     rows = [("P > 0", pm)] + rows
     return ok and pm >= tolerance, min(worst, pm), rows

@@ -89,19 +89,19 @@ theorem, Fuzzy Sets and Systems 158(24), 2007.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from .._validation import check_finite_array
 from ..exceptions import ParameterError, ShapeError
 from .caveats import caveats
-from .certificate import Certificate
-from .verify import check_negative, definiteness_margin
+from .certificate import CONDITIONAL, Certificate
+from .verify import check_negative, definiteness_margin, rounding_error
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
            "fuzzy_certificate", "certify_fuzzy", "synthesize_fuzzy", "REFERENCE", "KIND"]
 
-_EPS = np.finfo(float).eps
 
 REFERENCE = ("fuzzy Lyapunov function V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k: K. Tanaka, T. Hori, "
              "H. O. Wang, IEEE Trans. Fuzzy Syst. 11(4), 2003; slack R and Finsler multipliers M, N: L. A. Mozelli, "
@@ -203,7 +203,9 @@ def check_fuzzy_model(ts):
 def fuzzy_blocks(A, B, sol: FuzzySolution, mag: bool = False):
     """Q(k, i, j) of the module notes in numpy (``mag``: entrywise magnitudes of its terms)."""
     K = sol.K
-    ab = np.abs if mag else (lambda v: v)
+    def ab(v: Any) -> Any:
+        return np.abs(v) if mag else v
+
     P, R, M, N = ab(sol.P), ab(sol.R), ab(sol.M), ab(sol.N)
     Pphi = sum(sol.phi[k] * (P[k] + R) for k in range(P.shape[0]))
 
@@ -264,15 +266,15 @@ def recheck_fuzzy(prob: dict, sol: FuzzySolution, tolerance: float, state_scale=
     A, B, r, n = prob["A"], prob["B"], prob["r"], prob["n"]
     main = _conditions(fuzzy_blocks(A, B, sol), r, prob["pairs"], prob["max_active"])
     mags = _conditions(fuzzy_blocks(A, B, sol, mag=True), r, prob["pairs"], prob["max_active"])
-    errors = [32 * (M.shape[0] + 10) * _EPS * M for _, M in mags]
+    errors = [rounding_error(M) for _, M in mags]
     d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
     ok, worst, rows = check_negative(main, tolerance, congruence=np.concatenate([d, d]), errors=errors)
     extra = []
     for k in range(r):
-        extra.append((f"P_{k + 1} > 0", definiteness_margin(sol.P[k], d, 32 * (n + 10) * _EPS * np.abs(sol.P[k]))))
+        extra.append((f"P_{k + 1} > 0", definiteness_margin(sol.P[k], d, rounding_error(sol.P[k]))))
         S = sol.P[k] + sol.R
         extra.append((f"P_{k + 1} + R > 0", definiteness_margin(
-            S, d, 32 * (n + 10) * _EPS * (np.abs(sol.P[k]) + np.abs(sol.R)))))
+            S, d, rounding_error(np.abs(sol.P[k]) + np.abs(sol.R)))))
     worst = min([worst] + [m for _, m in extra])
     ok = bool(ok and all(m >= tolerance for _, m in extra) and np.all(sol.phi > 0))
     return ok, float(worst), extra + list(rows)
@@ -362,7 +364,7 @@ def _certified(ts, base: dict, res: dict, sol: FuzzySolution, rg: dict, rate_max
           "meaning": "V = x^T (sum_k h_k P_k) x decreases on {V <= level} assuming |dh_k/dt| <= membership_rate_k "
                      "there (sampled, not proved); {x^T P x <= level} is inside it",
           "reference": REFERENCE}
-    cert = Certificate(verified=True, status="certified", reasons=tuple(notes), solver_status=res["solver_status"],
+    cert = Certificate(verified=True, status=CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
                        region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl},

@@ -88,7 +88,7 @@ def _analysis(prob: dict, sc, phi: np.ndarray) -> dict:
     t = cp.Variable(name="t")
     cons = []
     for _, c, count, ij in _groups(prob):
-        Gs = sum(G[i][j] for i, j in ij)
+        Gs = sum((G[i][j] for i, j in ij[1:]), G[ij[0][0]][ij[0][1]])  # no int 0 start: a matrix sum
         MG = M @ Gs
         off = _psum(P, count) + c * M - Gs.T @ N.T
         Q = cp.bmat([[c * Pphi - MG - MG.T, off], [off.T, c * (N + N.T)]])

@@ -31,7 +31,7 @@ from math import gamma, pi
 import numpy as np
 
 from ..exceptions import ParameterError
-from .verify import definiteness_margin
+from .verify import definiteness_margin, rounding_error
 
 __all__ = ["region_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
            "inner_matrix", "sample_warnings",
@@ -243,6 +243,6 @@ def inner_matrix(P: np.ndarray) -> tuple[np.ndarray, float]:
     Phi = (1 + 1e-6) * lam * S
     Phi = (Phi + Phi.T) / 2
     n = P.shape[1]
-    margins = [definiteness_margin(Phi - Pk, None, 32 * (n + 10) * np.finfo(float).eps * (np.abs(Phi) + np.abs(Pk)))
+    margins = [definiteness_margin(Phi - Pk, None, rounding_error(np.abs(Phi) + np.abs(Pk)))
                for Pk in P]
     return Phi, float(min(margins))

@@ -70,12 +70,11 @@ from .caveats import caveats
 from .certificate import Certificate
 from .common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
                      region_of_attraction, setup_for)
-from .verify import check_negative, definiteness_margin, project_psd
+from .verify import check_negative, definiteness_margin, project_psd, rounding_error
 
 __all__ = ["certify_hinf", "synthesize_hinf", "hinf_certificate", "check_performance", "recheck_hinf",
            "HinfSolution"]
 
-_EPS = np.finfo(float).eps
 #: (the search, and its constants DELTAS, POLISH_POINTS and X_MAX, are in :mod:`.hinf_build`)
 
 
@@ -184,11 +183,11 @@ def recheck_hinf(prob: dict, sol: HinfSolution, tolerance: float, state_scale=No
 
     main = conds(False)
     mags = [np.maximum(np.abs(a), np.abs(b)) for (_, a), (_, b) in zip(conds(True, 1.0), conds(True, -1.0))]
-    errors = [32 * (M.shape[0] + 10) * _EPS * M for M in mags]
+    errors = [rounding_error(M) for M in mags]
     d = np.ones(prob["n"]) if state_scale is None else np.asarray(state_scale, dtype=float)
     t = np.concatenate([d, np.ones(prob["q"] + prob["p"])])
     ok, worst, rows = check_negative(main, tolerance, congruence=t, errors=errors)
-    pm = definiteness_margin(sol.P, d, 32 * (prob["n"] + 10) * _EPS * np.abs(sol.P))
+    pm = definiteness_margin(sol.P, d, rounding_error(sol.P))
     ok = bool(ok and pm >= tolerance and sol.gamma > 0)
     return ok, float(min(worst, pm)), [("P > 0", pm)] + list(rows)
 

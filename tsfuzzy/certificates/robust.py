@@ -23,7 +23,7 @@ from ..plants.servo import Servo
 from .design import certify
 from .saturation_compiled import compiled_builds
 
-__all__ = ["RobustMap", "robust_certification"]
+__all__ = ["RobustMap", "robust_certification", "check_grid_points"]
 
 
 _PLANT_FIELDS = ("mass",)
@@ -140,6 +140,38 @@ class _ServoPoint:
         return bool(cert.verified), bound, margin
 
 
+def check_grid_points(friction, names, values) -> None:
+    """Every point of the grid must give a servo: ParameterError naming the first point that does not.
+
+    Checked before any solve (a point refused in a worker would end the map after the other points ran):
+    each mass > 0, and every combination of the friction axes a friction law its class accepts (Fc <= Fs, ...).
+
+    Parameters
+    ----------
+    friction : friction law
+        The nominal servo's (a frozen dataclass: each point replaces the fields it names).
+    names, values : sequence
+        The grid's parameter names and their 1-D arrays of values, in the grid's order.
+
+    Raises
+    ------
+    ParameterError
+        Quoting the point and the friction law's own sentence.
+    """
+    axes = [(name, vals) for name, vals in zip(names, values) if name not in _PLANT_FIELDS]
+    for name, vals in zip(names, values):
+        if name == "mass" and np.any(np.asarray(vals) <= 0):
+            raise ParameterError(f"grid['mass'] must hold masses > 0 kg, got {np.asarray(vals).tolist()}")
+    fnames = [name for name, _ in axes]
+    for point in itertools.product(*(vals for _, vals in axes)):
+        try:
+            replace(friction, **dict(zip(fnames, (float(p) for p in point))))
+        except ValueError as exc:
+            at = ", ".join(f"{n} = {p:g}" for n, p in zip(fnames, point))
+            raise ParameterError(f"the grid point ({at}) gives no servo: {' '.join(str(exc).split())}; narrow "
+                                 "the grid's ranges") from None
+
+
 def robust_certification(servo, gains, grid: Mapping[str, ArrayLike], *, output: str = "x",
                          relaxation: str = "wtg1996", backend: str = "auto", saturation: ArrayLike | None = None,
                          setpoint_rate: float | None = None, velocity_bound: float | str | None = None,
@@ -188,10 +220,9 @@ def robust_certification(servo, gains, grid: Mapping[str, ArrayLike], *, output:
     Raises
     ------
     ParameterError
-        ``servo`` not a Servo, an unknown or empty parameter, non-finite values.
-    Exception
-        A grid point whose parameters the plant refuses (e.g. Fs < Fc) raises
-        the plant's error, with a note naming the point.
+        ``servo`` not a Servo, an unknown or empty parameter, non-finite values,
+        or a grid point that gives no servo (a mass <= 0, Fs < Fc, ...: see
+        :func:`check_grid_points`), all before any point is certified.
 
     Notes
     -----
@@ -232,6 +263,7 @@ def robust_certification(servo, gains, grid: Mapping[str, ArrayLike], *, output:
             raise ParameterError(f"grid[{name!r}] must be a non-empty 1-D list of finite numbers, got {vals!r}")
         names.append(name)
         values.append(arr)
+    check_grid_points(servo.friction, names, values)
     K = np.asarray(gains, dtype=float)
     model_options: dict[str, Any] = {k: v for k, v in (("setpoint_rate", setpoint_rate),
                                                        ("velocity_bound", velocity_bound)) if v is not None}

@@ -92,25 +92,43 @@ from .caveats import caveats
 from .certificate import Certificate
 from .common import Design, base_fields, check_gains, output_vector, setup_for
 from .evidence import saturated_evidence
-from .verify import check_negative, definiteness_margin, project_psd
+from .verify import check_negative, definiteness_margin, project_psd, rounding_error
 
 __all__ = ["saturated_certificate", "certify_saturated", "synthesize_saturated", "uses_this_path", "check_saturation",
-           "check_gain_bound", "SaturatedSolution", "recheck_saturated"]
+           "check_gain_bound", "SaturatedSolution", "recheck_saturated",
+           "output_bound_condition"]
 
 _EPS = np.finfo(float).eps
 
 
+#: The largest actuator limit taken: the saturated LMIs hold u_max^2 next to O(1) entries, and beyond this its
+#: square (1e200) leaves no room for the products the solver forms (1e300 squared overflows to inf).
+SATURATION_MAX = 1e100
+
+
 def check_saturation(ts, value):
-    """u_max as an (m,) array of positive finite limits, or ParameterError naming it."""
+    """u_max as an (m,) array of positive finite limits, or ParameterError naming it.
+
+    Refused besides non-numbers: a nested list (``[[100]]``: one number, or a flat list of one limit per
+    input), and limits above :data:`SATURATION_MAX`, which no actuator reaches and the LMIs cannot hold.
+    """
     if value is None:
         return None
-    arr = np.asarray(value, dtype=object).reshape(-1)
     m = ts.n_inputs
+    if np.ndim(value) > 1:
+        raise ParameterError(f"saturation={value!r} is a nested list: give one positive limit for every input, "
+                             f"or a flat list of one limit per input ({m} input(s) here), e.g. saturation=100.0")
+    arr = np.asarray(value, dtype=object).reshape(-1)
     try:
         u = np.array([check_real("saturation", v, minimum=0.0, strict_minimum=True) for v in arr])
     except ParameterError:
         raise ParameterError(f"saturation={value!r} must be a positive finite number (volts, one per input, "
                              f"{m} input(s) here)") from None
+    if np.any(u > SATURATION_MAX):
+        raise ParameterError(f"saturation={value!r} is larger than {SATURATION_MAX:g}: the saturated LMIs hold "
+                             "u_max^2 beside entries of order 1, which no float resolves at this size; a limit "
+                             "this large never acts, so leave saturation out (None) for the unsaturated "
+                             "certificate, or give the limit in units where it is a moderate number")
     if u.size == 1:
         u = np.full(m, u[0])
     if u.size != m:
@@ -212,13 +230,13 @@ def recheck_saturated(prob, sol: SaturatedSolution, level: float, tolerance: flo
 
     main = conds(False)
     mags = [np.maximum(np.abs(a), np.abs(b)) for (_, a), (_, b) in zip(conds(True, 1.0), conds(True, -1.0))]
-    errors = [32 * (M.shape[0] + 10) * _EPS * M for M in mags]
+    errors = [rounding_error(M) for M in mags]
     # the congruence of the solve's own scaling (x = D x~, psi = Su psi~, w = diag(w_max) w~): any positive
     # diagonal congruence preserves definiteness, and this one equilibrates what the solver saw
     d, su = prob["scaling"].state, prob["scaling"].input
     t = np.concatenate([d] + ([su] if Td is not None else []) + ([prob["w_max"]] if E is not None else []))
     ok, worst, rows = check_negative(main, tolerance, congruence=t, errors=errors)
-    pm = definiteness_margin(P, d)
+    pm = definiteness_margin(P, d, rounding_error(P))
     rows = [("P > 0", pm)] + list(rows)
     ok = ok and pm >= tolerance
     worst = min(worst, pm)
@@ -226,7 +244,7 @@ def recheck_saturated(prob, sol: SaturatedSolution, level: float, tolerance: flo
     regm = _region_rows(P, K, G, prob["u_max"], level, prob["box"], mag=True)
     for (lab, M, tt), (_, Mm, _) in zip(reg, regm):
         tt = np.concatenate([d, tt[-1:]])  # [[P, k^T], [k, u0^2 / c]]: x = D x~, the last row by 1 / u0
-        mg = definiteness_margin(M, tt, 32 * (M.shape[0] + 10) * _EPS * Mm)
+        mg = definiteness_margin(M, tt, rounding_error(Mm))
         rows.append((lab, mg))
         ok = ok and mg >= tolerance
         worst = min(worst, mg)
@@ -373,6 +391,11 @@ def _shape_spec(ts, shape):
     n = ts.n_states
     arr = check_finite_array("shape", shape)
     if arr.shape == (n,):
+        norm = float(np.linalg.norm(arr))
+        if not (norm > 0 and np.all(np.isfinite(arr / norm))):
+            raise ParameterError(f"shape={shape!r} is the zero direction (or too small to normalize, norm "
+                                 f"{norm:g}): give a nonzero direction ({n},) along which the region of "
+                                 "attraction is stretched, e.g. a unit vector")
         spec = ("direction", arr)
     elif arr.shape == (n, n) and np.all(np.linalg.eigvalsh((arr + arr.T) / 2) > 0):
         spec = ("shape", (arr + arr.T) / 2)
@@ -385,13 +408,17 @@ def _shape_spec(ts, shape):
     return spec
 
 
-def _output_bound_row(P, Pinv, cvec, name, scaling_state):
-    """The output bound, proved: [[bound^2, c], [c^T, P]] >= 0 <=> c P^-1 c^T <= bound^2; (bound, row)."""
-    n = P.shape[0]
-    bound = float(np.sqrt(cvec @ Pinv @ cvec) * (1 + 1e-6))
+def output_bound_condition(P, cvec, bound: float, name: str, scaling_state) -> tuple:
+    """(label, margin) of [[bound^2, c], [c^T, P]] >= 0 <=> c P^-1 c^T <= bound^2 (the certify and file re-check)."""
     Mb = np.block([[np.array([[bound**2]]), cvec[None, :]], [cvec[:, None], P]])
-    mb = definiteness_margin(Mb, np.concatenate([[1.0 / bound], scaling_state]), 32 * (n + 11) * _EPS * np.abs(Mb))
-    return bound, (f"output bound |{name}| <= {bound:.6g}", mb)
+    return (f"output bound |{name}| <= {bound:.6g}",
+            definiteness_margin(Mb, np.concatenate([[1.0 / bound], scaling_state]), rounding_error(Mb)))
+
+
+def _output_bound_row(P, Pinv, cvec, name, scaling_state):
+    """The output bound, 1e-6 above sqrt(c P^-1 c^T), proved by :func:`output_bound_condition`; (bound, row)."""
+    bound = float(np.sqrt(cvec @ Pinv @ cvec) * (1 + 1e-6))
+    return bound, output_bound_condition(P, cvec, bound, name, scaling_state)
 
 
 def _saturation_report(P, K, u_max, sol, level, notes):

@@ -146,7 +146,7 @@ def _optimum(prob, out, b, center, alpha, accept=("solution", "inaccurate")):
     b["params"]["alpha"].value = float(alpha)
     o = solve(b["problem"], solver)
     out["seconds"] += o.seconds
-    out.update(group=o.group, solver_status=o.solver_status)
+    out.update(group=o.group, solver_status=o.solver_status, solver_message=o.message)
     if o.group in accept and b["f"].value is not None:
         return float(b["f"].value)
     if center is not None:
@@ -204,7 +204,7 @@ def _centered(prob, out, center, fstar, alpha, obj_kind, tolerance, recheck, lar
         center["params"]["cap"].value = float(cap)
         o = solve(center["problem"], prob["solver"])
         out["seconds"] += o.seconds
-        out.update(group=o.group, solver_status=o.solver_status)
+        out.update(group=o.group, solver_status=o.solver_status, solver_message=o.message)
         if not o.has_solution:
             continue
         sol = user_point(prob, center, alpha)
@@ -244,6 +244,10 @@ def _solve_points(prob, grid, tolerance, recheck, largest_level):
         if out["group"] == "infeasible":
             out["why"] = (f"the saturation LMIs are infeasible (solver: {out['solver_status']}) at every rate "
                           "tried: no ellipsoid of this form is certified with these limits")
+        elif out["group"] == "error":  # the solver failed (or crashed) at the last rate tried
+            out["status"] = "solver error"
+            out["why"] = (f"the solver failed ({out['solver_status']}: {out.get('solver_message', '')}) at the last "
+                          "rate tried, and no rate gave a solution; not proved infeasible")
         else:
             out["why"] = (f"no rate tried gave a solution (last solver status: {out['solver_status']}); "
                           "not proved infeasible")

@@ -19,7 +19,23 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["definiteness_margin", "definiteness_margins", "check_negative", "project_psd"]
+__all__ = ["definiteness_margin", "definiteness_margins", "check_negative", "project_psd", "rounding_error"]
+
+_EPS = float(np.finfo(float).eps)
+
+
+def rounding_error(magnitude, size: int | None = None) -> np.ndarray:
+    """The entrywise rounding bound 32 (size + 10) eps |M| the re-check allows a matrix formed from the file.
+
+    ``magnitude`` is |M| (or a sum of the magnitudes of its terms, which bounds what forming M rounded);
+    ``size`` defaults to M's order. The factor covers, with room to spare, every sum and product of up to
+    ``size`` terms in any order (and the symmetrization); a stored matrix such as P gets it too, so that
+    no definiteness row rests on the tolerance alone (the tolerance may be as small as the schema allows).
+    """
+    M = np.abs(np.asarray(magnitude, dtype=float))
+    n = M.shape[-1] if size is None else int(size)
+    return 32 * (n + 10) * _EPS * M
+
 
 
 def definiteness_margin(N, congruence=None, error=None) -> float:

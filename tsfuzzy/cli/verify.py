@@ -1,9 +1,17 @@
-"""``tsfuzzy verify certificate.json``: redo the numpy re-check of every LMI from the file alone.
+"""``tsfuzzy verify certificate.json``: redo the numpy re-check of every LMI and every stated number from the file.
+
+Every LMI is rebuilt from the file's matrices; every bound, extent, level,
+rate, achieved value and stated margin is recomputed and compared; the
+nested certificates of a design run (``final``, ``comparisons``) are
+re-checked whole; fields that are records or premises, not claims, are
+named as such (:mod:`tsfuzzy.certificates.report_fields`).
 
 Exit status: 0 every condition passes; 1 one fails (named on stdout), or the
 file holds no solved point to re-check; 2 the file is malformed (unreadable,
 not JSON, a schema violation, arrays that do not fit together: one line on
-stderr naming the key), or its kind cannot be re-checked from a file yet.
+stderr naming the key), its kind cannot be re-checked from a file yet, or
+it states something the re-check does not cover (each named; never 0). A
+failing condition wins over a field not covered: 1.
 """
 
 from __future__ import annotations
@@ -14,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["add_verify_parser", "run_verify"]
+__all__ = ["add_verify_parser", "run_verify", "exit_status"]
 
 
 def add_verify_parser(sub) -> argparse.ArgumentParser:
@@ -23,7 +31,10 @@ def add_verify_parser(sub) -> argparse.ArgumentParser:
                        description="Rebuild every LMI of a certificate file (rules A_i, B_i, E_i, gains K_j, P, "
                                    "slacks) in numpy and test each for definiteness, as the library's own "
                                    "re-check does; the file's verified flag and margins are not trusted. "
-                                   "Exit 0 every condition passes; 1 one fails (named); 2 malformed file.")
+                                   "Every stated bound, extent, level and rate is recomputed, nested "
+                                   "certificates re-checked. "
+                                   "Exit 0 every condition passes; 1 one fails (named); 2 malformed file, or "
+                                   "a stated field the re-check does not cover.")
     p.add_argument("file", type=Path, help="a certificate.json (Certificate.write_json or tsfuzzy design)")
     p.add_argument("--quiet", action="store_true", help="print the verdict line only")
     p.set_defaults(func=run_verify)
@@ -35,6 +46,10 @@ def _report(result, path: Path, quiet: bool) -> None:
         for row in result.rows:
             mark = "pass" if row.passed else "FAIL"
             print(f"  {mark}  {row.margin: .3e} (>= {row.threshold:g})  {row.label}")
+        for note in result.not_claims:
+            print(f"  note  not a claim re-checked: {note}")
+        for item in result.unchecked:
+            print(f"  NOT COVERED  {item}")
     print(f"{path}: {result.message}")
 
 
@@ -55,8 +70,21 @@ def run_verify(args) -> int:
         print(f"tsfuzzy: error: {path}: the file's fields do not fit together ({type(exc).__name__}: {exc})",
               file=sys.stderr)
         return 2
-    if not result.supported:
+    quiet = bool(getattr(args, "quiet", False))
+    code = exit_status(result)
+    if result.rows or result.unchecked or code != 2:  # what was re-checked, then what was not
+        _report(result, path, quiet)
+    if code == 2:
         print(f"tsfuzzy: error: {path}: {result.message}", file=sys.stderr)
+    return code
+
+
+def exit_status(result) -> int:
+    """The exit status of a :class:`~tsfuzzy.certificates.certificate_file.FileRecheck` (see the module notes):
+    1 a condition fails (even where other fields could not be re-checked), 2 not re-checkable or a stated field
+    not covered, 0 every condition passes, 1 nothing to re-check (the file records no certificate)."""
+    if result.failing is not None:
+        return 1
+    if not result.supported:
         return 2
-    _report(result, path, bool(getattr(args, "quiet", False)))
     return 0 if result.passed else 1

@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 
 from ..certificates.certificate import Certificate
+from ..certificates.common import refusal
 from ..certificates.design import certify, synthesize
+from ..certificates.report_fields import final_status
 from ..controllers.pid import PID
 from ..gains.lqr import rulewise_lqr
 from ..models import closed_loop_model, friction_disturbance_model, quasi_lpv
@@ -47,8 +49,15 @@ def compare_seed_gains(spec: DesignSpec, plant: Plant, ts: TSModel) -> dict[str,
         else:
             loc = local_model(quasi_lpv(plant), SEED_TSLQR["points"])
             g = rulewise_lqr(loc, np.diag(SEED_TSLQR["Q"]), np.diag(SEED_TSLQR["R"]), allow_unstabilizing=True)
-            cl = closed_loop_model(ts, gains=np.asarray(g), sigma0=float(plant.friction.sigma0))  # type: ignore
             label = "seed TS-LQR (rule-wise LQR, Q = I, R = 1e-3)"
+            diagnosis = loc.diagnose()
+            missing = [f"rule {j + 1} ({d.label}) has no LQR gain (uncontrollable mode "
+                       f"{'; '.join(str(m) for m in d.uncontrollable) or 'unknown'})"
+                       for j, d in enumerate(diagnosis) if g.no_lqr[j]]
+            if missing:  # the seed's eq. (16)-(17) has no solution there: nothing to certify, said as such
+                out[label] = refusal(ts, missing, c.relaxation, degree=c.degree)
+                continue
+            cl = closed_loop_model(ts, gains=np.asarray(g), sigma0=float(plant.friction.sigma0))  # type: ignore
         out[label] = certify(cl, np.zeros((1, 1, cl.n_states)), c.relaxation, degree=c.degree,
                              output=c.output or "x")
     return out
@@ -60,7 +69,9 @@ def final_certificate(spec: DesignSpec, plant: Plant, ts: TSModel, cert: Certifi
 
     None unless ``model.setpoint_rate`` is set and the design is certified. Otherwise a dict: the
     certificate, its status, the final bound, and whether the tube's ellipsoid {e^T P e <= 1} lies in
-    the rate-0 certificate's region of attraction (then that bound applies once a move has ended).
+    the rate-0 certificate's region of attraction (then that bound applies once a move has ended). The
+    report writes the certificate whole beside its numbers, so that ``tsfuzzy verify`` re-checks both
+    (:mod:`tsfuzzy.certificates.report_fields`, which also words the status).
     """
     m, g = spec.model, spec.gains
     if m.setpoint_rate is None or not cert.verified or gains is None:
@@ -73,7 +84,7 @@ def final_certificate(spec: DesignSpec, plant: Plant, ts: TSModel, cert: Certifi
     out: dict[str, Any] = {"certificate": c0, "status": c0.status, "verified": bool(c0.verified), "bound": None,
                            "applies_after_move": False, "output": spec.certificate.output or ts.state_names[0]}
     if not c0.verified:
-        out["status"] = "not certified: " + "; ".join(c0.reasons[:1])
+        out["status"] = final_status(False, out["output"], None, None, None, False, "; ".join(c0.reasons[:1]))
         return out
     level = float((c0.region_of_attraction or {}).get("level", np.inf) or np.inf)
     # the largest V_final on the tube's ellipsoid {e^T P e <= 1}: the top eigenvalue of L^T P_final L, L L^T = P^-1
@@ -82,7 +93,5 @@ def final_certificate(spec: DesignSpec, plant: Plant, ts: TSModel, cert: Certifi
     bounds: dict[str, Any] = c0.bounds or {}
     out.update(bound=float(next(iter(bounds["outputs"].values()))), alpha=float(bounds["alpha"]),
                P=np.asarray(c0.P, dtype=float), level=level, reach=reach, applies_after_move=bool(reach <= level))
-    out["status"] = (f"certified, |{out['output']}| <= {out['bound']:.4g} once at rest" if out["applies_after_move"]
-                     else f"certified, but the tube's ellipsoid (V_final up to {reach:.4g}) is not inside its region "
-                          f"of attraction (level {level:.4g}): the tube bound is the final one")
+    out["status"] = final_status(True, out["output"], out["bound"], reach, level, out["applies_after_move"])
     return out

@@ -26,7 +26,7 @@ from .comparisons import quadratic_comparisons
 from .cost_design import cost_comparison, cost_weights
 from .registry import model_builder, plant_builder
 from .robustness import run_robustness
-from .spec import DesignSpec
+from .spec import DesignSpec, check_x0_in_region
 from .validation import run_validation
 
 __all__ = ["DesignResult", "run_design", "SEED_TSLQR"]
@@ -201,6 +201,8 @@ def _check_lengths(spec: DesignSpec, plant, ts: TSModel | None = None) -> None:
     elif spec.gains.x0 is not None and len(spec.gains.x0) != ts.n_states:
         raise DesignFileError(f"{spec.path}: gains.x0 = {spec.gains.x0} needs {ts.n_states} entries, in the model's "
                               f"states ({', '.join(ts.state_names)})")
+    else:
+        check_x0_in_region(spec, ts)  # every method that uses x0, before any solve
 
 
 def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, *,

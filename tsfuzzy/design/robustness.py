@@ -36,7 +36,8 @@ import numpy as np
 
 from ..friction import FRICTIONS
 
-__all__ = ["RobustnessSpec", "parse_robustness", "check_robustness", "run_robustness", "ROBUST_MAX_COUNT"]
+__all__ = ["RobustnessSpec", "parse_robustness", "check_robustness", "run_robustness", "ROBUST_MAX_COUNT",
+           "ROBUST_MAX_POINTS"]
 
 @dataclass(frozen=True)
 class RobustnessSpec:
@@ -57,6 +58,9 @@ class RobustnessSpec:
 
 #: The most points along one axis of a [robustness] grid.
 ROBUST_MAX_COUNT = 200
+
+#: The most points of a whole [robustness] grid (200 x 200; the shipped 20 x 20 map takes 16 minutes).
+ROBUST_MAX_POINTS = 40_000
 
 
 def parse_robustness(rb) -> RobustnessSpec:
@@ -99,12 +103,37 @@ def check_robustness(spec, rb) -> None:
         if (low is None and not (a > 0 and b > 0)) or (low is not None and not (a >= 0 and b >= 0)):
             raise rb._err(f"grid.{name}", f"must run over {'positive' if low is None else 'non-negative'} values, "
                                           f"got [{a:g}, {b:g}]")
+    total = int(np.prod([n for *_, n in r.grid]))
+    if total > ROBUST_MAX_POINTS:
+        raise rb._err("grid", f"has {' x '.join(str(n) for *_, n in r.grid)} = {total} points; at most "
+                              f"{ROBUST_MAX_POINTS} (each point is a certificate of its own): lower the counts")
+    _check_points(spec, rb)
     if r.executor == "dask":
         if importlib.util.find_spec("distributed") is None:
             raise rb._err("executor", "= 'dask' needs dask.distributed, which is not installed: "
                                       "pip install \"tsfuzzy[distributed]\" (or use executor = 'processes')")
 
 
+
+
+def _check_points(spec, rb) -> None:
+    """Every grid point must give a servo (Fc <= Fs, ...), on the file's own friction law, before any solve.
+
+    A point the servo refuses is named here instead of failing in a worker after the design ran.
+    """
+    from ..certificates.robust import check_grid_points
+    from ..exceptions import ParameterError
+
+    cls, params = FRICTIONS[spec.plant.friction], spec.plant.friction_params
+    try:
+        nominal = cls.seed(**params) if isinstance(params, dict) else cls.seed()  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        return  # plant.friction_params itself is wrong: the plant's builder names it
+    values = spec.robustness.values()
+    try:
+        check_grid_points(nominal, list(values), list(values.values()))
+    except ParameterError as exc:
+        raise rb._err("grid", f"has a point the {spec.plant.friction} servo refuses: {exc}") from None
 
 
 def _executor(r: RobustnessSpec):

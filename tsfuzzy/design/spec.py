@@ -60,9 +60,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..exceptions import DesignFileError
+from ..certificates.saturation import SATURATION_MAX
+from ..exceptions import DesignFileError, ParameterError
 from ..friction import FRICTIONS
 from ..simulation.checks import ADAPTIVE, T_FINAL_MAX
+from ..simulation.simulate import check_output_size
 from .factory import parse_factory
 from .robustness import RobustnessSpec, check_robustness, parse_robustness
 from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_hinf, parse_lyapunov
@@ -70,7 +72,7 @@ from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_hinf, parse_lyap
 from .._validation import MAX_DEGREE  # the library-wide limit on Polya degrees
 
 __all__ = ["DesignSpec", "PlantSpec", "ModelSpec", "GainsSpec", "CertificateSpec", "ValidationSpec", "ReferenceSpec",
-           "RobustnessSpec", "load_design", "ALLOWED"]
+           "RobustnessSpec", "load_design", "check_x0_in_region", "ALLOWED"]
 
 ALLOWED = {
     "": {"name", "description", "plant", "model", "gains", "certificate", "validation", "reference", "robustness"},
@@ -342,9 +344,14 @@ def load_design(path) -> DesignSpec:
 #: The most rk4 steps a validation run may take (t_final / dt).
 RK4_MAX_STEPS = 2_000_000
 
-_MODEL_KEYS = {"sector": {"region"}, "local": {"points", "membership"},
-               "friction-bounds": {"setpoint_rate", "velocity_bound"},
-               "pendulum-local": set(), "pendulum-sector": {"theta_max_deg", "omega_max"}, "factory": set()}
+#: Values per output point of a validation run assumed before the plant is built (states, controller states and
+#: inputs; generous for the plants here), for the memory check of validation.n_points.
+VALIDATION_COLUMNS = 16
+
+_MODEL_KEYS: dict[str, set[str]] = {"sector": {"region"}, "local": {"points", "membership"},
+                                    "friction-bounds": {"setpoint_rate", "velocity_bound"},
+                                    "pendulum-local": set(), "pendulum-sector": {"theta_max_deg", "omega_max"},
+                                    "factory": set()}
 _SYNTHESIS_KEYS = ("relaxation", "degree", "decay_rate", "input_bound", "x0", "phi", "saturation", "gain_bound", "scale")
 
 
@@ -378,7 +385,7 @@ def _velocity_bound(m):
 
 def check_applicability(spec: DesignSpec, tables: dict) -> None:
     """Refuse every key that the design given would not use (see the module notes)."""
-    p, m, g, c, v, ref = (tables[t] for t in ("plant", "model", "gains", "certificate", "validation", "reference"))
+    p, m, g, c, v, ref = [tables[t] for t in ("plant", "model", "gains", "certificate", "validation", "reference")]
     _check_plant_and_model(spec, p, m, v)
     check_toolbox_keys(spec, m, g, c, v)  # guaranteed cost, sampling_time (issue 10)
     for key in ("region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate", "velocity_bound"):
@@ -405,7 +412,7 @@ def check_applicability(spec: DesignSpec, tables: dict) -> None:
             if g.given(key):
                 raise g._err(key, "does not apply to gains.method = 'rulewise-lqr'"
                              + ("; set it in [certificate]" if key in ("relaxation", "degree", "decay_rate") else ""))
-    active = spec.gains if spec.gains.method != "rulewise-lqr" else spec.certificate
+    active: GainsSpec | CertificateSpec = spec.gains if spec.gains.method != "rulewise-lqr" else spec.certificate
     where = g if spec.gains.method != "rulewise-lqr" else c
     table = "gains" if where is g else "certificate"
     if where.given("degree") and active.relaxation != "polya":
@@ -435,6 +442,43 @@ def check_applicability(spec: DesignSpec, tables: dict) -> None:
         if val.t_final / dt > RK4_MAX_STEPS:
             raise v._err("t_final", f"/ validation.dt = {val.t_final:g} / {dt:g} = {val.t_final / dt:.3g} rk4 "
                                     f"steps; at most {RK4_MAX_STEPS:g}")
+    runs = max(len(val.initial_states), 1) * max(len(val.setpoints), 1)
+    try:  # the validation's arrays, before any solve: a plant of up to VALIDATION_COLUMNS values per point
+        check_output_size(val.n_points, runs, VALIDATION_COLUMNS, name="validation.n_points")
+    except ParameterError as exc:
+        raise DesignFileError(f"{spec.path}: {exc}") from None
+
+
+def check_x0_in_region(spec: DesignSpec, ts) -> None:
+    """``gains.x0`` must lie in the model's region (where its rules are the plant): checked before any solve.
+
+    A cost bound x0^T P x0, or a region of attraction stretched towards x0,
+    speaks of the TS model; outside its region the model is not the plant,
+    so no certificate says anything of the plant's run from x0 (and the
+    comparison's simulation from there may never end: measured, rule-wise LQR
+    on the pendulum from 1.5 rad took lsoda more than 15 minutes).
+
+    Parameters
+    ----------
+    spec : DesignSpec
+    ts : TSModel
+        The design's model (``ts.region``: {state: (lo, hi)}, ``ts.state_names``).
+
+    Raises
+    ------
+    DesignFileError
+        A coordinate of x0 outside the region, naming the state and its interval.
+    """
+    x0 = spec.gains.x0
+    if x0 is None or len(x0) != ts.n_states:  # a wrong length is the pipeline's length check's to report
+        return
+    for name, (lo, hi) in (ts.region or {}).items():
+        value = x0[ts.state_names.index(name)]
+        if not lo <= value <= hi:
+            raise DesignFileError(
+                f"{spec.path}: gains.x0 = {list(x0)} lies outside the model's region: {name} = {value:g} is not in "
+                f"[{lo:.6g}, {hi:.6g}], where the TS model is the plant; give an x0 inside the region, or widen "
+                "the model's region")
 
 
 #: The model types each plant type takes.
@@ -470,6 +514,10 @@ def _check_saturation_keys(spec, g):
     if not sat_keys:
         return
     which = " / ".join(sat_keys)
+    if gs.saturation is not None and gs.saturation > SATURATION_MAX:
+        raise g._err("saturation", f"= {gs.saturation:g} is larger than {SATURATION_MAX:g}, a limit that never "
+                                   "acts and that the saturated LMIs cannot hold (they square it); leave "
+                                   "gains.saturation out for the unsaturated design")
     for key in ("input_bound", "phi"):
         if g.given(key):
             raise g._err(key, f"does not apply with {which}: the saturated loop's certificate bounds |u| by the "

@@ -18,7 +18,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.sparse as sp
 
-from .solvers import SolveOutcome, clarabel_group
+from .solvers import SolveOutcome, clarabel_group, guarded_call
 
 __all__ = ["VarSpec", "Slot", "solve_direct", "transpose", "bmat_any"]
 
@@ -146,11 +146,12 @@ def solve_direct(specs, psd_fn, objective_fn, *, settings=None):
     opts.verbose = False
     for key, value in (settings or {}).items():
         setattr(opts, key, value)
-    solver = clarabel.DefaultSolver(sp.csc_matrix((k, k)), q, A, b, cones, opts)
-    sol = solver.solve()
-    status = str(sol.status)
-    group = clarabel_group(status)
-    x = np.asarray(sol.x, dtype=float)
+    sol, crash = guarded_call(lambda: clarabel.DefaultSolver(sp.csc_matrix((k, k)), q, A, b, cones, opts).solve())
+    if crash is not None:  # a panic: no point, every value NaN (callers read the group first)
+        status, group, x, own = "solver_crash", "error", np.full(k, np.nan), None
+    else:
+        status, own = str(sol.status), float(sol.solve_time)
+        group, x = clarabel_group(status), np.asarray(sol.x, dtype=float)
     out, offset = {}, 0
     for v, size in zip(specs, sizes):
         seg = x[offset:offset + size]
@@ -165,5 +166,5 @@ def solve_direct(specs, psd_fn, objective_fn, *, settings=None):
             out[v.name] = seg.reshape(v.shape) if v.shape else float(seg[0])
         offset += size
     outcome = SolveOutcome(group, "CLARABEL", status, time.perf_counter() - t0,
-                           message="direct backend", solver_seconds=float(sol.solve_time))
+                           message=crash or "direct backend", solver_seconds=own)
     return out, outcome

@@ -6,7 +6,7 @@ import time
 import warnings
 from functools import lru_cache
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable
 
 from ..exceptions import SolverNotInstalledError
 from .._lazy import LazyModule
@@ -16,8 +16,8 @@ if TYPE_CHECKING:
 else:
     cp = LazyModule("cvxpy")  # imported on first use (import tsfuzzy stays fast)
 
-__all__ = ["SolveOutcome", "solve", "check_solver", "clarabel_group", "SOLUTION_PRESENT", "INACCURATE",
-           "INFEASIBLE"]
+__all__ = ["SolveOutcome", "solve", "check_solver", "clarabel_group", "guarded_call", "SOLUTION_PRESENT",
+           "INACCURATE", "INFEASIBLE"]
 
 # cvxpy's status strings (cp.OPTIMAL, ...), spelled out so that this table needs no cvxpy import
 # (tests/test_lazy_imports.py checks them against cvxpy's constants)
@@ -70,17 +70,58 @@ def check_solver(solver: str) -> str:
     return name
 
 
+#: what a solver call may raise that is still an interruption of the caller, never a solver failure
+_INTERRUPTIONS = (KeyboardInterrupt, SystemExit, GeneratorExit)
+
+
+def guarded_call(call: Callable[[], Any]) -> tuple[Any, str | None]:
+    """Run one solver call; ``(result, None)``, or ``(None, reason)`` when the solver crashed.
+
+    A compiled solver that fails an internal assertion raises a
+    ``BaseException`` that is not an ``Exception`` (Clarabel's Rust panics
+    arrive as ``pyo3_runtime.PanicException``), so a caller catching
+    ``Exception`` would be killed by it. Such a crash becomes a reason,
+    reported as a solver error. ``KeyboardInterrupt``, ``SystemExit`` and
+    ``GeneratorExit`` pass through, as does every ordinary ``Exception``
+    (a bug, not a solver failure).
+
+    Parameters
+    ----------
+    call : callable
+        The solver call, without arguments.
+
+    Returns
+    -------
+    tuple
+        The call's result and None, or None and a sentence naming the crash.
+    """
+    try:
+        return call(), None
+    except Exception:
+        raise
+    except _INTERRUPTIONS:
+        raise
+    except BaseException as exc:  # noqa: B036 - a solver panic (see above), reported instead of propagated
+        return None, f"the solver crashed ({type(exc).__name__}: {str(exc).strip() or 'no message'})"
+
+
 def solve(problem: cp.Problem, solver: str = "CLARABEL", **options) -> SolveOutcome:
-    """Solve ``problem``; never raises for a solver failure, it reports it in the outcome."""
+    """Solve ``problem``; never raises for a solver failure (an error or a crash), it reports it in the outcome."""
     name = check_solver(solver)
     t0 = time.perf_counter()
-    try:
+
+    def call() -> None:
         with warnings.catch_warnings():
             # cvxpy warns "Solution may be inaccurate"; the status is mapped and reported instead
             warnings.filterwarnings("ignore", message="Solution may be inaccurate")
             problem.solve(solver=name, **options)
+
+    try:
+        _, crash = guarded_call(call)
     except cp.error.SolverError as exc:
         return SolveOutcome("error", name, "solver_error", time.perf_counter() - t0, str(exc))
+    if crash is not None:
+        return SolveOutcome("error", name, "solver_crash", time.perf_counter() - t0, crash)
     dt = time.perf_counter() - t0
     status = problem.status
     if status in SOLUTION_PRESENT:

@@ -6,7 +6,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .._validation import check_finite_array
+from .._validation import check_finite_array, check_names
 from ..exceptions import ArgumentTypeError, ShapeError
 
 __all__ = ["Plant", "NonlinearPlant"]
@@ -121,10 +121,11 @@ class NonlinearPlant(Plant):
     ):
         if not callable(dynamics):
             raise ArgumentTypeError(f"dynamics must be callable, got {type(dynamics).__name__}")
-        self.state_names = tuple(str(s) for s in state_names)
-        self.input_names = tuple(str(s) for s in input_names)
-        if not self.state_names or len(set(self.state_names)) != len(self.state_names):
-            raise ShapeError(f"state_names must be non-empty and unique, got {self.state_names}")
+        self.state_names = check_names("state_names", state_names)
+        self.input_names = check_names("input_names", input_names)
+        if not self.state_names or not self.input_names:
+            raise ShapeError(f"a plant needs at least one state and one input, got state_names={state_names!r}, "
+                             f"input_names={input_names!r}")
         self.position_state = position_state or self.state_names[0]
         self.index(self.position_state)
         self._f = dynamics

@@ -24,7 +24,7 @@ from .figures import legends, memberships_figure, phase_figure, png, response_fi
 from .._markdown import fmt, fmt_value, named, round_long_numbers, table, units_for
 from .report import idle_sentence, model_markdown, write_files
 
-__all__ = ["write_design_report"]
+__all__ = ["write_design_report", "design_certificate_json"]
 
 #: Validation columns: (header, unit kind); "pos" is the position's unit, "u" the input's, "states" the states'.
 _COLUMNS = {"setpoint": ("setpoint", "pos"), "rate": ("setpoint rate", "pos/s"), "move_time": ("move time", "s"),
@@ -345,12 +345,15 @@ def _markdown(result: Any, figures: dict[str, bytes], units: dict[str, str]) -> 
     return "\n".join(L) + "\n"
 
 
-def _json(result: Any) -> str:
+def design_certificate_json(result: Any) -> str:
+    """The ``certificate.json`` text of a design run: the certificate, and the run's records beside it
+    (validated against the schema; ``tsfuzzy verify`` re-checks it, :mod:`tsfuzzy.certificates.report_fields`)."""
     doc = result.certificate.to_dict()
     doc["design"] = result.spec.name
     doc["validation"] = {"passed": result.validation_passed, **result.validation_summary,
                          "runs": result.validation}
     doc["verdict"] = {"certificate": result.certificate.status, "certified": result.certified,
+                      "conditional": bool(result.certificate.conditional),
                       "validation": result.validation_summary.get("verdict", "not run"),
                       "line": result.verdict_line(), "exit_status": result.exit_status}
     doc["comparisons"] = {k: c.to_dict() for k, c in result.comparisons.items()}
@@ -360,7 +363,8 @@ def _json(result: Any) -> str:
         doc["validation"]["cost_comparison"] = {k: v for k, v in cost.items() if k != "lqr_certificate"}
     if result.final is not None:
         f = result.final
-        doc["final"] = {"status": f["status"], "verified": f["verified"], "bound": f["bound"],
+        doc["final"] = {"certificate": f["certificate"].to_dict(), "status": f["status"], "verified": f["verified"],
+                        "bound": f["bound"],
                         "output": f["output"], "applies_after_move": f["applies_after_move"],
                         **({"alpha": f["alpha"], "level": f["level"], "reach": f["reach"], "P": f["P"].tolist()}
                            if f.get("P") is not None else {})}
@@ -373,7 +377,7 @@ def write_design_report(result: Any, out_dir: str | os.PathLike) -> dict[str, Pa
     units = _units(result)
     figures = _figures(result, units)
     files = write_files(out_dir, f"tsfuzzy report: {result.spec.name}", _markdown(result, figures, units), figures,
-                        _json(result))
+                        design_certificate_json(result))
     rmap = getattr(result, "robustness", None)
     if rmap is not None:  # the [robustness] map, whole
         r = result.spec.robustness

@@ -20,7 +20,52 @@ if TYPE_CHECKING:  # for the annotations only: no new imports at run time
     from ..plants.base import Plant
     from .reference import Reference
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "check_output_size", "memory_budget"]
+
+#: Copies of each output value that a run keeps at its peak (the integrator's output and its reshaped copy, the
+#: states split off, the applied and commanded inputs, the friction and the setpoints on the grid, and the
+#: validation's V(x(t)) and figures on top): 8 bytes each.
+_COPIES = 8
+
+
+def memory_budget() -> int:
+    """Half of this machine's physical memory in bytes (4 GiB where the platform does not say)."""
+    import os
+
+    try:
+        total = int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        total = 8 * 2**30
+    return max(total, 2**30) // 2
+
+
+def check_output_size(n_points: int, n_runs: int, n_columns: int, name: str = "n_points") -> None:
+    """Refuse output arrays that would not fit in memory: ParameterError quoting ``name`` and the largest allowed.
+
+    Parameters
+    ----------
+    n_points : int
+        Output times per run.
+    n_runs : int
+        Runs kept at once (a batch's members).
+    n_columns : int
+        Values per output time and run (states, controller states, inputs).
+    name : str
+        How the caller spells the argument (``"validation.n_points"`` in a design file).
+
+    Raises
+    ------
+    ParameterError
+        The arrays would take more than half of the machine's memory (:func:`memory_budget`).
+    """
+    per_point = 8 * _COPIES * max(int(n_runs), 1) * (max(int(n_columns), 0) + 1)
+    budget = memory_budget()
+    if n_points * per_point > budget:
+        cap = budget // per_point
+        raise ParameterError(
+            f"{name} = {n_points} output points would need about {n_points * per_point / 1e9:.3g} GB for "
+            f"{n_runs} run(s) of {n_columns} values each, more than half of this machine's memory "
+            f"({2 * budget / 1e9:.3g} GB); give {name} <= {cap} (the integrator's own steps do not depend on it)")
 
 
 def _batch_size(*sizes):
@@ -104,7 +149,9 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     ParameterError
         ``t_final`` not in (0, 1e6] s, ``dt`` missing, <= 0, not finite or longer
         than ``t_final`` for "rk4" (or given for an adaptive method), more rk4
-        steps than ``max_steps``, or ``u_max`` not positive and finite.
+        steps than ``max_steps``, ``u_max`` not positive and finite, ``sample_time``
+        longer than ``t_final``, or output arrays (``n_points`` per member) that
+        would not fit in half of the machine's memory.
 
     Examples
     --------
@@ -119,6 +166,10 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     if method not in METHODS:
         raise ParameterError(f"method={method!r} is not known; choose one of {sorted(METHODS)}")
     t_final, dt, n_points = check_times(t_final, method, dt, n_points, max_steps, rtol)
+    if (sample_time is not None and isinstance(sample_time, (int, float)) and not isinstance(sample_time, bool)
+            and sample_time > t_final):
+        raise ParameterError(f"sample_time={sample_time!r} s is longer than t_final={t_final:g} s: the law would be "
+                             "evaluated once, at t = 0, and held for the whole run; give sample_time <= t_final")
     limit = check_u_max(u_max, plant.n_inputs, plant.input_names)
     ref = as_reference(reference)
     if controller is None:
@@ -142,6 +193,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
                     probe.shape[0] if probe.ndim == 2 else None)
     single = N is None
     N = 1 if single else N
+    check_output_size(n_points, N, n + nc + plant.n_inputs)
     x0 = np.broadcast_to(x0, (N, n)).astype(float)
     ref0 = tuple(np.broadcast_to(a, (N,)) for a in ref.evaluate(0.0))
     xc0 = np.broadcast_to(ctrl.initial_state(x0, ref0), (N, nc))

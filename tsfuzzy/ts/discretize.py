@@ -52,6 +52,16 @@ def zoh(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]
     return phi[:n, :n], phi[:n, n:]
 
 
+def _finite(pair: tuple[np.ndarray, np.ndarray], T: float, label: str) -> tuple[np.ndarray, np.ndarray]:
+    """``pair`` when every entry is finite; else ParameterError: the period overflows the matrix exponential."""
+    if all(np.all(np.isfinite(M)) for M in pair):
+        return pair
+    raise ParameterError(f"T={T!r} s is too long for rule {label!r}: exp(A T) overflows (its entries exceed the "
+                         f"largest float, {np.finfo(float).max:.3g}), since an unstable or fast mode grows by "
+                         "exp(lambda T) over one period; give a sampling period shorter than the model's time "
+                         "constants")
+
+
 def discretize(ts: TSModel, T: float) -> TSModel:
     """The discrete-time TS model of ``ts`` sampled with a zero-order hold at period ``T``.
 
@@ -79,7 +89,8 @@ def discretize(ts: TSModel, T: float) -> TSModel:
     ArgumentTypeError
         ``ts`` is not a TS model.
     ParameterError
-        ``T`` not a positive finite number, or ``ts`` already discrete-time.
+        ``T`` not a positive finite number, so long that a rule's exponential
+        overflows, or ``ts`` already discrete-time.
 
     Notes
     -----
@@ -109,10 +120,11 @@ def discretize(ts: TSModel, T: float) -> TSModel:
     T = check_real("T", T, minimum=0.0, strict_minimum=True)
     rules, Es = [], []
     for j, rule in enumerate(ts.rules):
-        Ad, Bd = zoh(rule.A, rule.B, T)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by name just below
+            Ad, Bd = _finite(zoh(rule.A, rule.B, T), T, rule.label)
+            if ts.E_rules is not None:
+                Es.append(_finite(zoh(rule.A, ts.E_rules[j], T), T, rule.label)[1])
         rules.append(Rule(Ad, Bd, rule.label))
-        if ts.E_rules is not None:
-            Es.append(zoh(rule.A, ts.E_rules[j], T)[1])
     E = None if ts.E is None else (np.array(Es) if np.ndim(ts.E) == 3 or len(Es) > 1 else Es[0])
     scope = (f"the discretized TS model only (zero-order hold at T = {T:g} s, memberships frozen over each "
              "period): not the continuous plant")

@@ -11,7 +11,7 @@ import numpy as np
 
 from .._display import eig_text, section_html, table_html, unit_of, verdict_html
 from .._stability import is_stable_eigenvalue
-from .._validation import check_finite_array, check_integer, check_matrix, check_real
+from .._validation import check_finite_array, check_integer, check_matrix, check_names, check_real
 from ..exceptions import ArgumentTypeError, ImmutableError, ParameterError, ShapeError, TsfuzzyError
 from .lpv import check_region
 from .memberships import MembershipCheck, check_memberships, check_rule_structure
@@ -156,12 +156,10 @@ class TSModel:
             raise ShapeError(f"B_1 must have shape ({n}, m) with m >= 1, found {B1.shape}")
         m = B1.shape[1]
         # names given win; else those the rules carry (from a control.StateSpace), which must agree
-        self.state_names = tuple(state_names or _names_of(rules, "state_names") or [f"x{k + 1}" for k in range(n)])
-        self.input_names = tuple(input_names or _names_of(rules, "input_names") or [f"u{k + 1}" for k in range(m)])
-        if len(self.state_names) != n:
-            raise ShapeError(f"state_names has {len(self.state_names)} names for {n} states")
-        if len(self.input_names) != m:
-            raise ShapeError(f"input_names has {len(self.input_names)} names for {m} inputs")
+        self.state_names = check_names("state_names", state_names or _names_of(rules, "state_names")
+                                       or [f"x{k + 1}" for k in range(n)], n)
+        self.input_names = check_names("input_names", input_names or _names_of(rules, "input_names")
+                                       or [f"u{k + 1}" for k in range(m)], m)
         T = None if sampling_time is None else check_real("sampling_time", sampling_time, minimum=0.0,
                                                           strict_minimum=True)
         self.rules = tuple(Rule(check_matrix(f"A_{j + 1}", r.A, (n, n)), check_matrix(f"B_{j + 1}", r.B, (n, m)),
@@ -271,7 +269,7 @@ class TSModel:
         ShapeError
             Wrong sizes, NaN or inf in a matrix, no rules, a B given twice (in
             ``Bs`` and in a pair or ``StateSpace``) or not at all, rules that
-            name their states differently.
+            name their states differently, repeated state or input names.
         ArgumentTypeError
             An entry that is neither a matrix, a pair nor a ``StateSpace`` (a
             transfer function, a nonlinear system, ...), or a callable as ``Bs``.
