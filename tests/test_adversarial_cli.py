@@ -71,11 +71,15 @@ BAD = [
     ("huge t_final", _sub(PENDULUM, "t_final = 10.0", "t_final = 1e9"),
      r"validation\.t_final = 1e\+09 s is longer than"),
     ("inf t_final", _sub(PENDULUM, "t_final = 10.0", "t_final = inf"), r"validation\.t_final must be a finite"),
-    ("negative dt", _sub(STRIBECK, "dt = 1e-4", "dt = -1e-4"), r"validation\.dt must be > 0, got -0\.0001"),
-    ("dt > t_final", _sub(STRIBECK, "dt = 1e-4", "dt = 2.0"), r"validation\.dt = 2 s is longer than"),
-    ("dt for lsoda", _sub(PENDULUM, 'method = "lsoda"', 'method = "lsoda"\ndt = 0.01'),
-     r"validation\.dt applies to method = 'rk4' only"),
-    ("too many rk4 steps", _sub(_sub(STRIBECK, "dt = 1e-4", "dt = 1e-9"), "t_final = 1.0", "t_final = 10.0"),
+    ("negative step", _sub(STRIBECK, "step = 1e-4", "step = -1e-4"), r"validation\.step must be > 0, got -0\.0001"),
+    ("step > t_final", _sub(STRIBECK, "step = 1e-4", "step = 2.0"), r"validation\.step = 2 s is longer than"),
+    ("step for lsoda", _sub(PENDULUM, 'method = "lsoda"', 'method = "lsoda"\nstep = 0.01'),
+     r"validation\.step applies to method = 'rk4' only"),
+    ("the rk4 step by its old name", _sub(STRIBECK, "step = 1e-4", "dt = 1e-4"),
+     r"validation\.dt is validation\.step \(the rk4 step; dt is the sampling period, model\.dt\) now"),
+    ("the sampling period by its old name", _sub(PENDULUM, "[gains]", "sampling_time = 0.05\n\n[gains]"),
+     r"model\.sampling_time is model\.dt \(the sampling period, named as in python-control\) now"),
+    ("too many rk4 steps", _sub(_sub(STRIBECK, "step = 1e-4", "step = 1e-9"), "t_final = 1.0", "t_final = 10.0"),
      r"rk4 steps; at most"),
     ("polya degree -1 in gains", _sub(PENDULUM, 'relaxation = "wtg1996"\ndecay', 'relaxation = "polya"\ndegree = -1\ndecay'),
      r"gains\.degree must be an integer in \[0, 100\], got -1"),
@@ -130,8 +134,9 @@ def test_bad_design_file_exits_2_with_one_line_naming_it(label, text, match, tmp
 def test_missing_file_and_nonexistent_design_name(tmp_path):
     code, _, err = run_cli(["design", str(tmp_path / "nope.toml")])
     assert code == 2 and re.search(r"nope\.toml: no such design file", one_line(err))
-    code, _, err = run_cli(["design", "lugre_certified"])  # a name, not a file
-    assert code == 2 and "lugre_certified: no such design file" in one_line(err)
+    code, _, err = run_cli(["design", "no_such_design"])  # a name, not a file, and no shipped design's
+    assert code == 2 and "no_such_design: no such design file, and not the name of a shipped design" in one_line(err)
+    assert "lugre_certified" in one_line(err)  # the shipped names are listed
     code, _, err = run_cli(["design", str(tmp_path)])
     assert code == 2 and "is a directory" in one_line(err)
 
@@ -207,7 +212,7 @@ def test_saturating_actuator_is_not_covered(tmp_path):
     run0 = _json(tmp_path)["validation"]["runs"][0]
     assert run0["peak_u"] == pytest.approx(20.0) and run0["saturated_fraction"] > 0
     assert run0["verdict"] == "not covered" and "saturated" in run0["detail"]
-    assert "limit 20, validation.u_max" in out
+    assert "limit 20 N, validation.u_max" in out
 
 
 def test_local_model_certificate_covers_no_plant_run(tmp_path):

@@ -4,7 +4,7 @@ The stages, lowest first (docs/design.md, "Layout"), each importing only from
 the stages below it and from the shared utilities:
 
     shared utilities   _version, _validation, _stability, _display, _backend, _lazy, _figures, _markdown,
-                       exceptions, seed
+                       _sweep, _blas, exceptions, seed
     friction           friction models (physics)
     plants             plants (physics)
     controllers        control laws on plant states
@@ -42,7 +42,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / "tsfuzzy"
 
 SHARED = {"_version", "_validation", "_stability", "_display", "_backend", "_lazy", "_figures", "_markdown",
-          "exceptions", "seed", "_sweep"}
+          "exceptions", "seed", "_sweep", "_blas"}
 ORDER = ["friction", "plants", "controllers", "simulation", "lmi", "ts", "models", "interop", "gains", "parallel",
          "certificates", "plotting", "design", "reports", "cli", "__main__"]
 RANK = {name: k for k, name in enumerate(ORDER)}

@@ -29,7 +29,8 @@ def test_design_runs_end_to_end(name, code, tmp_path, capsys):
     out = capsys.readouterr().out
     verdict = [ln for ln in out.splitlines() if "verdict: " in ln]
     assert len(verdict) == 1 and doc["verdict"]["line"] in verdict[0] and doc["verdict"]["exit_status"] == code
-    assert f"Exit status: {code}" in report and doc["verdict"]["line"].replace("|", "\\|") in report.replace("|", "\\|")
+    # the command line's verdict line and exit status, in the report's table (not body text)
+    assert f"| exit status | {code} (" in report and doc["verdict"]["line"].replace("|", "\\|") in report
     if name == "lugre_tslqr_seed":
         assert "x - z" in report and "no quadratic certificate exists" in report
         assert "x - z" in out and "validation: 4 runs shown, not judged (no certificate)" in verdict[0]
@@ -38,8 +39,23 @@ def test_design_runs_end_to_end(name, code, tmp_path, capsys):
         assert doc["validation"]["passed"] is True and doc["validation"]["verdict"] == "agrees"
         assert doc["validation"]["contradicts"] == 0
         assert verdict[0].startswith("[tsfuzzy] verdict: certified; validation agrees: ")
-        assert re.search(r"peak \|u\| [0-9.e+]+ \(limit (300|1000), certified input bound", verdict[0])
+        assert re.search(r"peak \|u\| [0-9.e+]+ (V \(limit 300 V|N \(limit 1000 N), certified input bound", verdict[0])
         _check_runs_against_the_certificate(doc)
+
+
+def _set_clause(doc, units):
+    """The verdict line's "certified set" clause, recomputed from the JSON: max |x_i| on x^T P x <= c is
+    sqrt(c (P^-1)_ii) (Lagrange), against the half-width of the model's region."""
+    from tsfuzzy._markdown import quantity
+
+    c = doc["region_of_attraction"]["level"]
+    Q = np.linalg.inv(np.array(doc["P"]))
+    parts = []
+    for i, name in enumerate(doc["state_names"]):
+        e, half = np.sqrt(c * Q[i, i]), max(abs(v) for v in doc["region"][name])
+        parts.append(f"|{name}| <= {quantity(e, units[name])} ({quantity(100 * e / half, '%')} of the model's "
+                     f"{quantity(half, units[name])})")
+    return "certified set: " + ", ".join(parts)
 
 
 def _check_runs_against_the_certificate(doc):
@@ -85,7 +101,7 @@ def test_saturated_design_keeps_every_run_in_the_tube(name, tube_max, tmp_path, 
     runs = doc["validation"]["runs"]
     assert len(verdict) == 1 and verdict[0] == "[tsfuzzy] verdict: " + doc["verdict"]["line"]
     assert verdict[0].startswith(f"[tsfuzzy] verdict: certified; validation agrees: {len(runs)} of {len(runs)} runs "
-                                 "within the certificate; peak |u| 100 (limit 100, gains.saturation")
+                                 "within the certificate; peak |u| 100 V (limit 100 V, gains.saturation")
     assert doc["verified"] is True and doc["saturation"]["u_max"] == [100.0]
     tube = doc["bounds"]["outputs"]["x"]
     assert 0 < tube < tube_max
@@ -125,7 +141,8 @@ def test_pendulum_saturated_draws_its_region_of_attraction(tmp_path, capsys):
     jsonschema.validate(doc, tsf.CERTIFICATE_SCHEMA)
     runs = doc["validation"]["runs"]
     assert verdict == [f"[tsfuzzy] verdict: certified; validation agrees: {len(runs)} of {len(runs)} runs within the "
-                       "certificate; peak |u| 100 (limit 100, gains.saturation (the certified actuator limit))"]
+                       "certificate; peak |u| 100 N (limit 100 N, gains.saturation (the certified actuator limit)); "
+                       + _set_clause(doc, {"theta": "rad", "omega": "rad/s"})]
     assert doc["saturation"]["u_max"] == [100.0] and doc["saturation"]["linear_level"] < doc["saturation"]["level"]
     assert (tmp_path / "phase_plane.png").read_bytes()[:4] == b"\x89PNG"
     assert "![phase_plane.png](phase_plane.png)" in (tmp_path / "report.md").read_text()
@@ -151,7 +168,7 @@ def test_an_actuator_below_the_certified_saturation_is_not_covered(tmp_path, cap
     assert main(["design", str(f), "--out", str(tmp_path / "o")]) == 0
     run0 = json.loads((tmp_path / "o" / "certificate.json").read_text())["validation"]["runs"][0]
     assert run0["verdict"] == "not covered" and "below the certified saturation" in run0["detail"]
-    assert "limit 20, validation.u_max" in capsys.readouterr().out
+    assert "limit 20 V, validation.u_max" in capsys.readouterr().out
 
 
 _SAT = LUGRE_SAT_HEAD + "[validation]\nsetpoints = [0.001]\nt_final = 0.5\n"
@@ -554,20 +571,20 @@ _DIG = (DESIGNS / "pendulum_digital.toml").read_text()
     (_GC.replace("x0 = [0.1, 0.0]", "x0 = [0.0, 0.0]"), "gains.x0 = [0.0, 0.0] has cost 0"),
     (_GC.replace("x0 = [0.1, 0.0]", "x0 = [0.1, 0.0, 0.0]"), "gains.x0 = [0.1, 0.0, 0.0] needs 2 entries"),
     (_GC.replace("R = [0.1]", "R = [-0.1]"), "cost R must be positive definite"),
-    (_GC.replace("omega_max = 2.0", "omega_max = 2.0\nsampling_time = 0.05"),
-     "model.sampling_time applies to gains.method = 'synthesis' only"),
+    (_GC.replace("omega_max = 2.0", "omega_max = 2.0\ndt = 0.05"),
+     "model.dt applies to gains.method = 'synthesis' only"),
     (_DIG.replace('relaxation = "wtg1996"', 'relaxation = "tanaka1998"\nobjective = "x0"'),
      "gains.objective applies to gains.method = 'guaranteed-cost' only"),
-    (_DIG.replace("sampling_time = 0.05", "sampling_time = 0"), "model.sampling_time must be > 0"),
-    (_DIG.replace("sampling_time = 0.05", "sampling_time = 'fast'"), "model.sampling_time must be a number"),
-    (_DIG.replace("sampling_time = 0.05", "sampling_time = 10.0"),
+    (_DIG.replace("dt = 0.05", "dt = 0"), "model.dt must be > 0"),
+    (_DIG.replace("dt = 0.05", "dt = 'fast'"), "model.dt must be a number"),
+    (_DIG.replace("dt = 0.05", "dt = 10.0"),
      "validation.t_final = 6 s is shorter than one sampling period"),
     (_DIG.replace('relaxation = "wtg1996"', 'relaxation = "tuan2001"'),
      "gains.relaxation = 'tuan2001' has no discrete-time form"),
     (_DIG.replace("decay_rate = 0.5", "decay_rate = 0.5\nsaturation = 100.0"),
-     "gains.saturation does not apply with model.sampling_time"),
-    ("[model]\ntype = 'friction-bounds'\nsampling_time = 0.01\n[gains]\nmethod = 'synthesis'\n",
-     "model.sampling_time does not apply to model.type = 'friction-bounds'"),
+     "gains.saturation does not apply with model.dt"),
+    ("[model]\ntype = 'friction-bounds'\ndt = 0.01\n[gains]\nmethod = 'synthesis'\n",
+     "model.dt does not apply to model.type = 'friction-bounds'"),
     ("[model]\ntype = 'friction-bounds'\n[gains]\nmethod = 'guaranteed-cost'\nQ = [1, 1, 1]\nR = [1]\n"
      "x0 = [0.001, 0, 0]\n", "gains.method = 'guaranteed-cost' does not apply to model.type = 'friction-bounds'"),
 ])

@@ -47,7 +47,7 @@ def test_discretize_equals_cont2discrete_zoh():
     E = np.array([[0.3], [1.0]])
     ts = tsf.TSModel.from_matrices([(A_UP, B1), (A_DOWN, B2)], memberships=_h, E=E, w_max=0.5)
     d = tsf.discretize(ts, T)
-    assert d.sampling_time == T and ts.sampling_time is None and not d.exact
+    assert d.dt == T and ts.dt is None and not d.exact
     for rule, (A, B) in zip(d.rules, ((A_UP, B1), (A_DOWN, B2))):
         Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), T, method="zoh")
         np.testing.assert_allclose(rule.A, Ad, rtol=1e-12, atol=1e-14)
@@ -57,17 +57,24 @@ def test_discretize_equals_cont2discrete_zoh():
         np.testing.assert_allclose(d.E_rules[j], Ed, rtol=1e-12, atol=1e-14)
     x = np.array([[0.3, -1.0], [2.0, 0.5]])
     np.testing.assert_allclose(d.memberships(x), _h(x))  # memberships kept
-    assert "sampling_time=0.1" in repr(d)
+    assert "dt=0.1" in repr(d)
 
 
 def test_discretize_refuses_what_it_cannot_do():
     d = _one_rule()
     with pytest.raises(tsf.ParameterError, match="already discrete-time"):
         tsf.discretize(d, T)
-    with pytest.raises(tsf.ParameterError, match="T"):
+    with pytest.raises(tsf.ParameterError, match="dt"):
         tsf.discretize(tsf.TSModel.from_matrices([(A_UP, B1)]), -1.0)
-    with pytest.raises(tsf.ParameterError, match="sampling_time"):
-        tsf.TSModel.from_matrices([(A_UP, B1)], sampling_time=0.0)
+    with pytest.raises(tsf.ParameterError, match="dt"):
+        tsf.TSModel.from_matrices([(A_UP, B1)], dt=0.0)
+    # the names of tsfuzzy 0.1 are refused with the new one (python-control's dt)
+    with pytest.raises(tsf.ArgumentTypeError, match="it is dt= now"):
+        tsf.discretize(tsf.TSModel.from_matrices([(A_UP, B1)]), T=0.1)
+    with pytest.raises(tsf.ArgumentTypeError, match="it is dt= now"):
+        tsf.TSModel.from_matrices([(A_UP, B1)], sampling_time=0.1)
+    with pytest.raises(AttributeError, match="TSModel.dt"):
+        d.sampling_time  # noqa: B018
 
 
 # --- continuous-only entries refuse a discrete model -----------------------------------------------------
@@ -178,12 +185,12 @@ def test_input_bound_holds_along_the_recursion():
 
 
 # --- the sampled simulation ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("method, options", [("lsoda", dict(rtol=1e-11, atol=1e-13)), ("rk4", dict(dt=1e-3))])
+@pytest.mark.parametrize("method, options", [("lsoda", dict(rtol=1e-11, atol=1e-13)), ("rk4", dict(step=1e-3))])
 def test_sampled_simulation_matches_the_discrete_recursion(method, options):
     ts = tsf.TSModel.from_matrices([(A_UP, B1)])
     K = np.array([[5.0, 2.0]])
     Ad, Bd, *_ = cont2discrete((A_UP, B1, np.eye(2), np.zeros((2, 1))), T, method="zoh")
-    sim = tsf.simulate(ts_plant(ts), tsf.StateFeedback(K), 2.0, x0=[0.5, 0.0], sample_time=T, method=method,
+    sim = tsf.simulate(ts_plant(ts), tsf.StateFeedback(K), 2.0, x0=[0.5, 0.0], dt=T, method=method,
                        n_points=41, **options)
     x = np.array([0.5, 0.0])
     for k in range(21):
@@ -198,12 +205,16 @@ def test_sampled_simulation_matches_the_discrete_recursion(method, options):
 
 def test_sampled_simulation_refuses_a_dynamic_controller():
     ts = tsf.TSModel.from_matrices([(A_UP, B1)])
-    with pytest.raises(tsf.ParameterError, match="sample_time"):
-        tsf.simulate(tsf.Servo.seed("lugre"), tsf.PID(2000.0, 0.5, 0.05), 0.1, sample_time=0.01)
-    with pytest.raises(tsf.ParameterError, match="sample_time"):
-        tsf.simulate(ts_plant(ts), tsf.StateFeedback(np.array([[5.0, 2.0]])), 0.1, sample_time=-0.01)
+    with pytest.raises(tsf.ParameterError, match="dt=0.01 .a digital law. applies to static state feedback"):
+        tsf.simulate(tsf.Servo.seed("lugre"), tsf.PID(2000.0, 0.5, 0.05), 0.1, dt=0.01)
+    with pytest.raises(tsf.ParameterError, match="dt must be a positive finite sampling period"):
+        tsf.simulate(ts_plant(ts), tsf.StateFeedback(np.array([[5.0, 2.0]])), 0.1, dt=-0.01)
+    with pytest.raises(tsf.ArgumentTypeError, match="it is dt= now"):
+        tsf.simulate(ts_plant(ts), tsf.StateFeedback(np.array([[5.0, 2.0]])), 0.1, sample_time=0.01)
+    with pytest.raises(tsf.ParameterError, match="needs its step as step="):  # the rk4 call of tsfuzzy 0.1
+        tsf.simulate(ts_plant(ts), tsf.StateFeedback(np.array([[5.0, 2.0]])), 0.1, method="rk4", dt=1e-3)
     d = _one_rule()  # a PDC designed on a discrete model is run as a digital controller, not continuously
-    with pytest.raises(tsf.ParameterError, match="sample_time=0.1"):
+    with pytest.raises(tsf.ParameterError, match="dt=0.1"):
         tsf.simulate(ts_plant(ts), tsf.PDC(d, np.array([[5.0, 2.0]])), 0.1)
 
 
@@ -309,7 +320,7 @@ def test_synthesis_verdict_does_not_depend_on_the_state_units():
         for k in range(-3, 4):
             d = 10.0 ** (k * (np.arange(n) - (n - 1) / 2))  # x = D x~: A~ = D^-1 A D, B~ = D^-1 B
             At, Bt = As / d[None, :, None] * d[None, None, :], Bs / d[None, :, None]
-            ts = tsf.TSModel.from_matrices(list(zip(At, Bt)), memberships=_h, sampling_time=0.1)
+            ts = tsf.TSModel.from_matrices(list(zip(At, Bt)), memberships=_h, dt=0.1)
             cert = tsf.synthesize(ts).certificate
             assert cert.verified == (t > 0), (trial, k, t, cert.status, cert.reasons[:1])
         verdicts.append(t > 0)

@@ -56,9 +56,9 @@ def test_karnopp_band_balances_the_applied_force():
 
 def test_karnopp_mass_sticks_below_breakaway_and_slips_above():
     plant = tsf.FrictionMass(tsf.Stribeck.seed(karnopp_velocity=1e-5), 1.0)
-    hold = tsf.simulate(plant, lambda t, x, r: np.full(x.shape[:-1] + (1,), 14.0), 1.0, method="rk4", dt=1e-3)
+    hold = tsf.simulate(plant, lambda t, x, r: np.full(x.shape[:-1] + (1,), 14.0), 1.0, method="rk4", step=1e-3)
     assert np.max(np.abs(hold.state("x"))) == 0.0
-    slip = tsf.simulate(plant, lambda t, x, r: np.full(x.shape[:-1] + (1,), 16.0), 1.0, method="rk4", dt=1e-3)
+    slip = tsf.simulate(plant, lambda t, x, r: np.full(x.shape[:-1] + (1,), 16.0), 1.0, method="rk4", step=1e-3)
     # above Fs it breaks away and then slides against Fc + sigma2 v < 16 N
     assert slip.state("x")[-1] > 0.5
 

@@ -17,7 +17,7 @@ def trajectories():
     rng = np.random.default_rng(7)
     levels = rng.uniform(-150, 150, 40)
     steps = lambda t, x, r: (levels[np.minimum((np.asarray(t) / 0.05).astype(int), 39)] + 0 * x[..., 0])[..., None]
-    runs.append(tsf.simulate(plant, steps, 2.0, n_points=8001, method="rk4", dt=5e-5))
+    runs.append(tsf.simulate(plant, steps, 2.0, n_points=8001, method="rk4", step=5e-5))
     return plant, runs
 
 

@@ -201,8 +201,8 @@ def test_rulewise_lqr_certified_with_a_fuzzy_v(tmp_path):
     (('lyapunov = "fuzzy"\nmembership_rate = 2.0', 'membership_rate = 2.0'), "applies to lyapunov = 'fuzzy'"),
     (('lyapunov = "fuzzy"', 'lyapunov = "sos"'), "gains.lyapunov must be one of"),
     (('[validation]', '[certificate]\nmembership_rate = 1.0\n\n[validation]'), "does not apply to a synthesis"),
-    (('[model]\ntype = "factory"', '[model]\ntype = "factory"\nsampling_time = 0.01'),
-     "sampling_time does not apply with lyapunov = 'fuzzy'"),
+    (('[model]\ntype = "factory"', '[model]\ntype = "factory"\ndt = 0.01'),
+     "model.dt does not apply with lyapunov = 'fuzzy'"),
 ])
 def test_bad_fuzzy_keys_are_refused_by_name(edit, words, tmp_path):
     text = DESIGN.read_text()

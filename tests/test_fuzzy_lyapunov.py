@@ -318,7 +318,7 @@ def test_refused_models_and_options():
     with pytest.raises(ParameterError, match="polytope"):
         tsf.certify(poly, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5)
     disc = tsf.TSModel.from_matrices([np.eye(2) * 0.5, np.eye(2) * 0.4], np.zeros((2, 1)), memberships=h2,
-                                     region=REGION2, sampling_time=0.1)
+                                     region=REGION2, dt=0.1)
     with pytest.raises(ParameterError, match="discrete-time"):
         tsf.certify(disc, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5)
     no_region = tsf.TSModel.from_matrices([A1_THW, A2_THW], np.zeros((2, 1)), memberships=h2)

@@ -237,8 +237,8 @@ def test_a_bare_string_of_names_is_refused():
 def test_a_sample_time_longer_than_the_run_is_refused():
     plant = tsf.Servo.seed("stribeck")
     K = np.zeros((1, plant.n_states))
-    with pytest.raises(tsf.ParameterError, match=r"sample_time=5\.0 s is longer than t_final=1 s"):
-        tsf.simulate(plant, tsf.StateFeedback(K), 1.0, sample_time=5.0)
+    with pytest.raises(tsf.ParameterError, match=r"dt=5\.0 s is longer than t_final=1 s"):
+        tsf.simulate(plant, tsf.StateFeedback(K), 1.0, dt=5.0)
 
 
 def test_robust_certification_refuses_a_grid_point_before_any_solve():

@@ -45,8 +45,8 @@ def saturated_time_reference(x, r, t, u_max):
 
 
 CASES = [("lsoda", dict(rtol=1e-10), True, 2e-8), ("lsoda", dict(rtol=1e-10), False, 2e-8),
-         ("radau", dict(rtol=1e-10), False, 2e-8), ("rk4", dict(dt=1e-4), True, 1e-7),
-         ("rk4", dict(dt=1e-4), False, 1e-7)]
+         ("radau", dict(rtol=1e-10), False, 2e-8), ("rk4", dict(step=1e-4), True, 1e-7),
+         ("rk4", dict(step=1e-4), False, 1e-7)]
 
 
 @pytest.mark.parametrize("method, opts, fast, tol", CASES)
@@ -77,7 +77,7 @@ def test_without_a_limit_nothing_is_clipped():
 
 
 @pytest.mark.parametrize("method, opts", [("lsoda", dict(rtol=1e-10)), ("radau", dict(rtol=1e-10)),
-                                          ("rk4", dict(dt=1e-4))])
+                                          ("rk4", dict(step=1e-4))])
 def test_batch_is_clipped_member_by_member(method, opts):
     refs = np.array([0.001, 0.01, -0.02])  # the 1 mm step never saturates (2 V < 5 V)
     sim = tsf.simulate(servo(), tsf.StateFeedback(K), 0.3, reference=refs, method=method, n_points=301,
@@ -107,7 +107,7 @@ def test_pendulum_on_the_numpy_path_is_clipped():
         return [x2, (g * math.sin(x1) - a * m * l * x2 ** 2 * math.sin(2 * x1) / 2 - a * math.cos(x1) * F) / den]
 
     x0 = [0.5, 0.0]
-    for method, opts in (("lsoda", dict(rtol=1e-10)), ("radau", dict(rtol=1e-10)), ("rk4", dict(dt=1e-3))):
+    for method, opts in (("lsoda", dict(rtol=1e-10)), ("radau", dict(rtol=1e-10)), ("rk4", dict(step=1e-3))):
         sim = tsf.simulate(tsf.inverted_pendulum(), tsf.StateFeedback(Kp), 3.0, x0=x0,
                            method=method, n_points=301, u_max=f_max, **opts)
         ref = solve_ivp(rhs, (0, 3.0), x0, method="Radau", t_eval=sim.t, rtol=1e-11, atol=1e-13, max_step=1e-2)
@@ -123,15 +123,15 @@ def test_bad_u_max_is_refused_naming_it(u_max):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(method="rk4", dt=2.0), r"dt = 2 s is longer than t_final = 1 s"),
-    (dict(method="rk4", dt=0.0), r"dt must be a positive finite step"),
-    (dict(method="rk4", dt=-1e-3), r"dt must be a positive finite step .* got -0.001"),
-    (dict(method="rk4", dt=float("nan")), r"got nan"),
-    (dict(method="rk4", dt=True), r"got True"),
-    (dict(method="rk4"), r"needs a positive step dt"),
-    (dict(method="rk4", dt=1e-7), r"rk4 steps, more than max_steps"),
-    (dict(method="lsoda", dt=1e-3), r"dt=0.001 applies to method='rk4' only"),
-    (dict(method="radau", dt=1e-3), r"applies to method='rk4' only"),
+    (dict(method="rk4", step=2.0), r"step = 2 s is longer than t_final = 1 s"),
+    (dict(method="rk4", step=0.0), r"step must be a positive finite step"),
+    (dict(method="rk4", step=-1e-3), r"step must be a positive finite step .* got -0.001"),
+    (dict(method="rk4", step=float("nan")), r"got nan"),
+    (dict(method="rk4", step=True), r"got True"),
+    (dict(method="rk4"), r"needs a positive step, got step=None"),
+    (dict(method="rk4", step=1e-7), r"rk4 steps, more than max_steps"),
+    (dict(method="lsoda", step=1e-3), r"step=0.001 applies to method='rk4' only"),
+    (dict(method="radau", step=1e-3), r"applies to method='rk4' only"),
     (dict(n_points=1), r"n_points must be an integer >= 2"),
     (dict(n_points=10.5), r"n_points"),
     (dict(rtol=-1.0), r"rtol must be a positive"),
@@ -150,5 +150,5 @@ def test_degenerate_t_final_is_refused(t_final):
 
 def test_rk4_with_dt_equal_to_t_final_divides_evenly():
     """dt = t_final is still accepted (one step, as asked); the issue's dt > t_final is not."""
-    sim = tsf.simulate(servo(), None, 0.5, x0=[0.0, 1.0, 0.0], method="rk4", dt=0.5, n_points=2)
+    sim = tsf.simulate(servo(), None, 0.5, x0=[0.0, 1.0, 0.0], method="rk4", step=0.5, n_points=2)
     assert sim.t.tolist() == [0.0, 0.5]

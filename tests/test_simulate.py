@@ -24,7 +24,7 @@ def reference_pid_servo(kp, Ti, Td, N, xd, t_eval):
 
 @pytest.mark.parametrize("method, opts, tol", [("lsoda", dict(rtol=1e-8), 1e-7),
                                                ("radau", dict(rtol=1e-8), 1e-7),
-                                               ("rk4", dict(dt=2e-4), 1e-6)])
+                                               ("rk4", dict(step=2e-4), 1e-6)])
 def test_methods_match_independent_reference(method, opts, tol):
     t_final, xd = 1.0, 0.05
     sim = tsf.simulate(tsf.Servo.seed("lugre"), tsf.PID(1000.0, 0.3, 0.02), t_final, reference=xd,
@@ -73,7 +73,7 @@ def test_bad_arguments_are_quoted():
     plant = tsf.Servo.seed()
     with pytest.raises(ValueError, match="'euler'"):
         tsf.simulate(plant, None, 1.0, method="euler")
-    with pytest.raises(ValueError, match="dt"):
+    with pytest.raises(ValueError, match="step"):
         tsf.simulate(plant, None, 1.0, method="rk4")
     with pytest.raises(ValueError, match="t_final"):
         tsf.simulate(plant, None, -1.0)
@@ -112,7 +112,7 @@ def test_float_path_of_sliding_mode_and_rk4_equal_the_vector_path(friction, swit
                                rtol=1e-13)
     if friction == "stribeck":
         return  # sgn's jump amplifies one-ulp differences of exp between numpy and libm: laws compared above
-    kw = dict(reference=0.01, method="rk4", dt=2e-4, n_points=51)
+    kw = dict(reference=0.01, method="rk4", step=2e-4, n_points=51)
     a = tsf.simulate(plant, tsf.SlidingMode(20.0, 20.0, 5.0, switching=switching), 0.2, **kw)
     b = tsf.simulate(plant, tsf.SlidingMode(20.0, 20.0, 5.0, switching=switching), 0.2, fast=False, **kw)
     np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-12)

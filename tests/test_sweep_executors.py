@@ -60,21 +60,21 @@ def test_rk4_batch_on_processes_equals_the_serial_batch(processes):
     refs = np.linspace(0.002, 0.02, 7)
     X0 = np.zeros((7, 4))
     X0[:, 0] = np.linspace(-0.01, 0.01, 7)
-    kw = dict(x0=X0, reference=refs, method="rk4", dt=2e-4, n_points=101)
+    kw = dict(x0=X0, reference=refs, method="rk4", step=2e-4, n_points=101)
     serial = tsf.simulate(SERVO, PID, 0.2, **kw)
     par = tsf.simulate(SERVO, PID, 0.2, executor=processes, **kw)
     assert par.x.shape == (7, 101, 4)
     _same(par, serial)
     # and each member is the trajectory of that member run alone (a batch of two equal members, rk4)
     alone = tsf.simulate(SERVO, PID, 0.2, x0=np.stack([X0[3]] * 2), reference=np.full(2, refs[3]), method="rk4",
-                         dt=2e-4, n_points=101)
+                         step=2e-4, n_points=101)
     np.testing.assert_allclose(par.x[3], alone.x[0], rtol=0, atol=1e-12)
 
 
 def test_plant_parameter_batch_is_split_by_member(processes):
     masses = np.array([0.5, 1.0, 2.0, 4.0, 8.0])
     batch = tsf.Servo(tsf.LuGre.seed(), SERVO.motor, mass=masses)
-    kw = dict(reference=0.01, method="rk4", dt=2e-4, n_points=51)
+    kw = dict(reference=0.01, method="rk4", step=2e-4, n_points=51)
     par = tsf.simulate(batch, PID, 0.1, executor=processes, **kw)
     _same(par, tsf.simulate(batch, PID, 0.1, **kw))
     one = tsf.simulate(tsf.Servo(tsf.LuGre.seed(), SERVO.motor, mass=np.array([4.0, 4.0])), PID, 0.1, **kw)
@@ -111,7 +111,7 @@ def test_simulate_batch_on_dask_equals_processes(dask_client, processes):
     kw = dict(reference=refs, n_points=201)
     _same(tsf.simulate(SERVO, PID, 0.2, executor=dask_client, **kw),
           tsf.simulate(SERVO, PID, 0.2, executor=processes, **kw))
-    kw = dict(reference=refs, method="rk4", dt=2e-4, n_points=51)
+    kw = dict(reference=refs, method="rk4", step=2e-4, n_points=51)
     _same(tsf.simulate(SERVO, PID, 0.1, executor=dask_client, **kw), tsf.simulate(SERVO, PID, 0.1, **kw))
 
 

@@ -4,7 +4,7 @@ The pipeline: plant -> quasi-LPV form -> TS model -> rule gains -> certificate
 -> validation on the true plant -> report. See README.md.
 """
 
-import importlib
+import importlib as _importlib
 from typing import TYPE_CHECKING
 
 from ._version import __version__
@@ -43,6 +43,7 @@ if TYPE_CHECKING:  # for type checkers; at run time the names below load on firs
     from .interop import to_iosystem
     from .plants.pendulum import inverted_pendulum
     from .models.pendulum import pendulum_sector_model, pendulum_two_rule_model
+del TYPE_CHECKING  # the public namespace holds the library's names only (and its subpackages)
 
 #: where each public name lives: imported on first use (PEP 562), so ``import tsfuzzy`` stays fast and cvxpy,
 #: scipy.integrate, matplotlib, python-control load only when a certificate, a simulation or a figure needs them
@@ -97,7 +98,7 @@ def __getattr__(name: str):
     target = _LAZY.get(name)
     if target is None:
         raise AttributeError(f"module 'tsfuzzy' has no attribute {name!r}")
-    value = getattr(importlib.import_module(target), name)
+    value = getattr(_importlib.import_module(target), name)
     globals()[name] = value  # looked up once
     return value
 

@@ -31,7 +31,7 @@ import numpy as np
 from ._display import unit_of
 
 __all__ = ["fmt", "fmt_value", "cell", "table", "matrix_table", "round_long_numbers", "named", "unit_for",
-           "units_for", "render_html", "html_document", "DIGITS", "MAX_DIGITS"]
+           "units_for", "render_html", "html_document", "latex_mathml", "quantity", "DIGITS", "MAX_DIGITS"]
 
 #: Significant digits of a number written for a reader.
 DIGITS = 4
@@ -144,15 +144,54 @@ def units_for(names: Iterable[str], state_names: Sequence[str] = (),
     return {n: unit_for(n, state_names, units) for n in names}
 
 
+def quantity(value: float, unit: str, digits: int = 3) -> str:
+    """A value with its unit for a reader, metres below 0.1 in millimetres (0.0025 m -> "2.50 mm").
+
+    Examples
+    --------
+    >>> quantity(0.0025, "m"), quantity(0.045, "m/s"), quantity(100.0, "V"), quantity(0.3, "")
+    ('2.50 mm', '45.0 mm/s', '100 V', '0.300')
+    """
+    x = float(value)
+    if unit in ("m", "m/s") and 0 < abs(x) < 0.1:
+        x, unit = x * 1e3, "mm" + unit[1:]
+    text = f"{x:#.{digits}g}".rstrip(".")
+    return f"{text} {unit}" if unit else text
+
+
 def named(name: str, unit: str) -> str:
     """``name [unit]``, or the name alone when the unit is unknown."""
     return f"{name} [{unit}]" if unit else name
 
 
+def _math(state: Any, silent: bool) -> bool:
+    """Inline math ``$...$`` (LaTeX, no space inside either dollar): one token, rendered to MathML."""
+    src, start = state.src, state.pos
+    if src[start] != "$" or start + 1 >= state.posMax or src[start + 1] in " $":
+        return False
+    end = src.find("$", start + 1)
+    if end < 0 or end >= state.posMax or src[end - 1] == " " or src[end + 1:end + 2].isdigit():
+        return False
+    if not silent:
+        state.push("math_inline", "math", 0).content = src[start + 1:end].replace("\\|", "|")
+    state.pos = end + 1
+    return True
+
+
+def latex_mathml(latex: str) -> str:
+    """MathML of a LaTeX formula (latex2mathml: the page needs no script and no network)."""
+    from latex2mathml.converter import convert
+
+    return convert(latex)
+
+
 def _parser() -> Any:
     from markdown_it import MarkdownIt  # on first render (import tsfuzzy stays fast)
 
-    return MarkdownIt("commonmark", {"html": False}).enable("table")
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+    md.inline.ruler.before("escape", "math_inline", _math)
+    md.add_render_rule("math_inline", lambda self, tokens, idx, options, env: latex_mathml(tokens[idx].content))
+    return md
 
 
 def render_html(text: str, figures: Mapping[str, bytes] | None = None) -> str:
@@ -174,9 +213,13 @@ def render_html(text: str, figures: Mapping[str, bytes] | None = None) -> str:
     return md.renderer.render(tokens, md.options, {})
 
 
+# A wide table scrolls inside its own box (display:block), never the page.
 _STYLE = ("body{font-family:sans-serif;max-width:1000px;margin:auto;padding:0 1em;line-height:1.4}"
-          "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;"
-          "text-align:left}th{background:#f4f4f4}img{max-width:100%}")
+          "table{border-collapse:collapse;margin:0.5em 0;display:block;max-width:100%;overflow-x:auto}"
+          "td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}th{background:#f4f4f4}img{max-width:100%}"
+          "h1{margin:0.4em 0 0.2em}blockquote{border:2px solid #1a7f37;border-radius:6px;margin:0.5em 0;"
+          "padding:0.1em 1em;background:#f6fff8}blockquote.not{border-color:#b42318;background:#fff6f5}"
+          "details{margin:0.5em 0;color:#444}")
 
 # Counts the images that loaded (a headless browser reads these attributes back).
 _SCRIPT = ("<script>window.addEventListener('load',function(){var n=0;for(var i of document.images)"

@@ -13,6 +13,15 @@ cluster (``dask.distributed.Client``, or its ``get_executor()``). The results
 come back in the order of the items, the same whichever executor ran them.
 The function and the items travel by cloudpickle (lambdas, closures and
 functions of a notebook's ``__main__`` work with every executor).
+
+Every item runs with one BLAS thread, on every executor (:mod:`tsfuzzy._blas`, in
+the caller's process and in each worker's): Dask's workers start with one
+(``OPENBLAS_NUM_THREADS=1``, its nanny's default), a process pool's inherit
+the caller's, and a multi-threaded BLAS may round a product differently, so
+that one LMI search took another path (measured: a robust map's bounds
+differed by 0.5 % between Dask and a process pool until both ran
+single-threaded). The small matrices of a sweep's points gain nothing from
+BLAS threads, and the executor's workers are the parallelism.
 """
 
 from __future__ import annotations
@@ -29,6 +38,7 @@ from typing import Any
 import cloudpickle
 import numpy as np
 
+from ._blas import single_blas_thread
 from .exceptions import ParameterError
 
 __all__ = ["sweep", "compiled", "forget", "check_executor", "progress_bar"]
@@ -75,8 +85,9 @@ def _run_chunk(fn, start: int, items: list) -> list:
 
 
 def _run_packed(fn_blob: bytes, start: int, items_blob: bytes) -> bytes:
-    """Worker side: unpack fn and the items, run them, pack the results."""
-    return cloudpickle.dumps(_run_chunk(cloudpickle.loads(fn_blob), start, cloudpickle.loads(items_blob)))
+    """Worker side: unpack fn and the items, run them (one BLAS thread: see the module notes), pack the results."""
+    with single_blas_thread():
+        return cloudpickle.dumps(_run_chunk(cloudpickle.loads(fn_blob), start, cloudpickle.loads(items_blob)))
 
 
 def _pack(what: str, obj) -> bytes:
@@ -158,15 +169,16 @@ def sweep(fn: Callable[[Any], Any], items: Iterable, *, executor=None, progress:
     ex = check_executor(executor)
     bar = progress_bar(progress, len(items))
     try:
-        if ex is None:
-            if bar is None:
-                return _run_chunk(fn, 0, items)
-            out = []
-            for k, item in enumerate(items):
-                out.extend(_run_chunk(fn, k, [item]))
-                bar.update(1)
-            return out
-        return _submit_all(fn, items, ex, chunksize, bar)
+        with single_blas_thread():  # in this process (serial, threads); a worker's: _run_packed
+            if ex is None:
+                if bar is None:
+                    return _run_chunk(fn, 0, items)
+                out = []
+                for k, item in enumerate(items):
+                    out.extend(_run_chunk(fn, k, [item]))
+                    bar.update(1)
+                return out
+            return _submit_all(fn, items, ex, chunksize, bar)
     finally:
         if bar is not None:
             bar.close()

@@ -9,17 +9,20 @@ is allowed.
 
 from __future__ import annotations
 
+import functools
 import numbers
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, TypeVar
 
 import numpy as np
 
-from .exceptions import ParameterError, ShapeError
+from .exceptions import ArgumentTypeError, ParameterError, ShapeError
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 __all__ = [
     "check_parameter", "check_matrix", "check_finite_array", "check_real", "check_integer",
     "check_tolerance", "check_decay_rate", "check_degree", "check_choice", "check_vector", "check_names",
-    "MAX_TOLERANCE", "MAX_DEGREE",
+    "MAX_TOLERANCE", "MAX_DEGREE", "renamed_keywords",
 ]
 
 #: The largest re-check tolerance accepted: above it "verified" would mean little.
@@ -254,3 +257,23 @@ def check_names(name: str, names: Any, count: int | None = None) -> tuple[str, .
     if count is not None and len(out) != count:
         raise ShapeError(f"{name} has {len(out)} names for {count} {name.split('_')[0]}s")
     return out
+
+
+def renamed_keywords(**renames: str) -> Callable[[_F], _F]:
+    """Refuse keywords a public entry no longer takes, with a sentence naming the new one.
+
+    ``@renamed_keywords(sampling_time="dt")``: a call with ``sampling_time=`` raises
+    :class:`~tsfuzzy.ArgumentTypeError` (a TypeError, as Python's own for an unknown keyword) that says
+    to use ``dt=``, the sampling period's name in python-control and in every tsfuzzy entry.
+    """
+    def decorate(fn: _F) -> _F:
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            old = [k for k in kwargs if k in renames]
+            if old:
+                k = old[0]
+                raise ArgumentTypeError(f"{fn.__qualname__}() takes no keyword {k!r} any more: it is "
+                                        f"{renames[k]}= now (the sampling period is dt, as in python-control)")
+            return fn(*args, **kwargs)
+        return wrapper  # type: ignore[return-value]
+    return decorate

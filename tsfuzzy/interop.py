@@ -35,6 +35,8 @@ from numpy.typing import ArrayLike
 from .exceptions import ArgumentTypeError, ParameterError, ShapeError
 
 if TYPE_CHECKING:  # annotations only: no imports at run time
+    import control
+
     from .controllers.base import Controller
     from .plants.base import Plant
     from .simulation.reference import Reference
@@ -77,7 +79,7 @@ def ts_plant(ts: Any, *, position_state: str | None = None) -> Plant:
     model = as_ts_model(ts)
     if not isinstance(model, TSModel):
         raise ArgumentTypeError(f"ts must be a TSModel or a control.StateSpace, got {type(ts).__name__}")
-    model.require_continuous("ts_plant (a continuous-time plant)", "simulate the continuous plant with sample_time=T")
+    model.require_continuous("ts_plant (a continuous-time plant)", "simulate the continuous plant with dt=T")
     if model.n_rules == 1:
         A, B = model.rules[0].A, model.rules[0].B
 
@@ -111,11 +113,11 @@ def _closed_loop_parts(plant: Any, controller: Any):
             raise ArgumentTypeError(f"controller must be a tsfuzzy Controller (PDC, StateFeedback, PID, ...), a "
                                     f"law u = f(t, x, r) or None, got {type(controller).__name__}")
         controller = Feedback(controller)
-    designed_T = controller.sampling_time
+    designed_T = controller.dt
     if designed_T is not None:
-        raise ParameterError(f"this controller was designed on a discrete-time model (sampling_time={designed_T:g} "
+        raise ParameterError(f"this controller was designed on a discrete-time model (dt={designed_T:g} "
                              "s): a continuous I/O system would run it as an analog law; simulate it as a digital "
-                             f"controller with tsf.simulate(..., sample_time={designed_T:g})")
+                             f"controller with tsf.simulate(..., dt={designed_T:g})")
     return plant, controller.bind(plant)
 
 
@@ -138,7 +140,7 @@ def initial_state(plant: Any, controller: Any, x0: ArrayLike, reference: Any = 0
 
 def to_iosystem(plant: Plant | TSModel | Any, controller: Controller | Callable[..., Any] | None = None, *,
                 reference: float | Callable[..., Any] | Reference = 0.0, u_max: ArrayLike | None = None,
-                name: str = "closed_loop") -> Any:
+                name: str = "closed_loop") -> control.NonlinearIOSystem:
     """The closed loop of ``plant`` and ``controller`` as a ``control.NonlinearIOSystem``.
 
     The same loop :func:`tsfuzzy.simulate` integrates: the controller's law

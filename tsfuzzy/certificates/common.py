@@ -29,7 +29,28 @@ __all__ = ["Design", "start_level", "output_vector", "setup_for", "check_gains",
 
 @dataclass(frozen=True, eq=False)
 class Design:
-    """Synthesized gains and their certificate."""
+    """Synthesized gains and their certificate: what :func:`tsfuzzy.synthesize` returns.
+
+    Attributes
+    ----------
+    gains : ndarray of shape (r, m, n), or None
+        The PDC gains (u = -sum_j h_j K_j x); None when no certificate came out.
+    certificate : Certificate
+        The certificate, re-checked in numpy (``certificate.verified``).
+    ts : TSModel
+        The model the gains were synthesized for.
+    verified : bool
+        ``certificate.verified``.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ts = tsf.TSModel.from_matrices([[[0, 1], [-1, -1]], [[0, 1], [-2, -1]]], [[[0], [1]]],
+    ...                                memberships=lambda x: np.stack([np.ones(x.shape[:-1]) / 2] * 2, -1))
+    >>> design = tsf.synthesize(ts)
+    >>> design.verified, design.certificate.verified
+    (True, True)
+    """
 
     gains: np.ndarray | None
     certificate: Certificate

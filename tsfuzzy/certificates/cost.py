@@ -201,7 +201,7 @@ def _run(ts, K, cost, *, x0, objective, relaxation, degree, solver, tolerance, s
     if ts.E is not None:
         raise ParameterError("cost applies to models without a disturbance (ts.E is set): the guaranteed cost "
                              "bounds J for the undisturbed loop; build the model without E")
-    if getattr(ts, "sampling_time", None) is not None:
+    if getattr(ts, "is_discrete", False):  # a TSModel with dt set (a control.StateSpace has a dt of its own)
         raise ParameterError("cost is implemented for continuous-time TS models; this model is discrete-time")
     Q, R = check_cost(ts, cost)
     obj, x = _objective(objective, x0, ts.n_states)

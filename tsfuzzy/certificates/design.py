@@ -11,6 +11,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._blas import one_blas_thread
 from ..exceptions import ParameterError
 from ..ts.model import TSModel
 from .arguments import check_arguments, check_model
@@ -148,6 +149,7 @@ def _certified(ts, spec: Spec, result, base: dict, name: str, ob) -> Certificate
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
+@one_blas_thread
 def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degree: int = 1,
             decay_rate: float | str | None = None, output: str | ArrayLike | None = None,
             input_bound: float | None = None, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
@@ -176,6 +178,20 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         Require V' <= -2 alpha V, or find the largest alpha (bisection on the GEVP).
     output : str or array, optional
         Ellipsoid certificates: the output c x whose final value is bounded (default: the first state).
+    input_bound : float, optional
+        mu: also certify |u| = |K_j x| <= mu on the certificate's ellipsoid
+        (see :func:`synthesize`).
+    alphas : array_like, optional
+        Invariant-ellipsoid certificates: the rates alpha (> 0) tried for
+        V' <= -alpha (V - 1), instead of the default grid.
+    saturation : float or array_like, optional
+        u_max (one per input): certify the loop with the actuator clipping at
+        it, u = sat(-K x) (generalized sector condition), instead of the linear loop.
+    gain_bound : float, optional
+        kappa: ||K_j||_2 <= kappa, checked for the gains given.
+    shape : array_like, optional
+        With ``saturation``: how the region of attraction is maximized (None
+        its volume, an (n,) direction, or an (n, n) shape X0).
     solver : str
         A cvxpy SDP solver (default Clarabel). An answer it reports as
         inaccurate is re-checked first and used when its point passes the
@@ -239,6 +255,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
     return cert
 
 
+@one_blas_thread
 def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, decay_rate: float | str | None = None,
                input_bound: float | None = None, x0: ArrayLike | None = None, phi: float | None = None,
                output: str | ArrayLike | None = None, output_bound: tuple[str | ArrayLike, float] | None = None,
@@ -251,26 +268,94 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
 
     A TS model without memberships (a polytope) gets one common gain. With a
     disturbance (``ts.E``) the gain minimizes the certified bound on
-    ``output`` over the invariant ellipsoid. ``input_bound`` mu adds
-    |u| <= mu: on the ellipsoid {x^T P x <= x0^T P x0} through x0 (or
-    ||x0|| <= phi) for stability designs; for disturbance designs on the
-    invariant ellipsoid {V <= 1}, or, with ``x0``, on the invariant set
-    {V <= L} that holds x0 (L searched with alpha), so |u| <= mu along the
-    whole trajectory from x0.
+    ``output`` over the invariant ellipsoid. The requirements asked for are
+    imposed in the synthesis LMIs, and the certificate is re-checked in numpy
+    before ``verified``, as :func:`certify`'s is.
 
-    Parameters are those of :func:`certify`, plus ``input_bound``, ``x0`` and
-    ``phi``, and ``output_bound=(output, lam)``: |c x(t)| <= lam for all t >= 0 from x0
-    (or ||x0|| <= phi), by [[X, X c^T], [c X, lam^2]] >= 0 on the same ellipsoid.
-    ``explain`` (default True): when the synthesis fails, ``cert.reasons``
-    also say which optional requirement (input bound, output bound, decay
-    rate) binds, found by re-solving without each, and the tightest value
-    of it that is feasible (a short bisection; :mod:`.diagnosis`), or that
-    none is the cause. The verdict never changes.
-    ``hinf=(C, D)``: gains minimizing the certified L2 gain from w to z = C x + D u
-    (:func:`tsfuzzy.certificates.hinf.synthesize_hinf`).
-    ``lyapunov="fuzzy", membership_rate=phi``: gains with a fuzzy Lyapunov
-    certificate (:func:`tsfuzzy.certificates.fuzzy_lyapunov.synthesize_fuzzy`).
-    Returns a :class:`Design` (gains None when not certified).
+    Parameters
+    ----------
+    ts : TSModel
+        The model (a ``control.StateSpace`` is taken as a one-rule model). A
+        discrete-time model (:func:`tsfuzzy.discretize`) gets the discrete-time LMIs.
+    relaxation : {"wtg1996", "tanaka1998", "tuan2001", "liu-zhang2003", "polya"}
+        How the double sum over rule pairs becomes finitely many LMIs
+        (:data:`tsfuzzy.RELAXATIONS`).
+    degree : int
+        Polya degree d (``relaxation="polya"`` only).
+    decay_rate : None, float or "max"
+        Require V' <= -2 alpha V, or find the largest alpha. Disturbance
+        models search their own rate and take none.
+    input_bound : float, optional
+        mu: require |u| <= mu on the ellipsoid {x^T P x <= x0^T P x0} through
+        ``x0`` (or the ball ||x0|| <= ``phi``) for stability designs; for
+        disturbance designs on the invariant ellipsoid {V <= 1}, or, with
+        ``x0``, on the invariant set {V <= L} that holds x0 (L searched with
+        alpha), so that |u| <= mu along the whole run from x0.
+    x0 : array_like, optional
+        (n,) an initial state: the ellipsoid of the input and output bounds
+        passes through it; with ``cost``, the state whose cost bound is minimized.
+    phi : float, optional
+        The radius of the ball of initial states used instead of ``x0``.
+    output : str or array_like, optional
+        Disturbance designs: the output c x whose certified final bound is
+        minimized (default: the first state).
+    output_bound : (output, lam), optional
+        Require |c x(t)| <= lam for all t >= 0 from x0 (or ||x0|| <= phi), by
+        [[X, X c^T], [c X, lam^2]] >= 0 on the same ellipsoid.
+    solver, tolerance, scale, backend, alphas
+        As in :func:`certify`: the SDP solver, the pass mark of the numpy
+        re-check, the state scaling, the LMI compiler, and (``alphas``) the
+        rates of the bisection grid an invariant-ellipsoid design tries.
+    saturation : float or array_like, optional
+        u_max (one per input): the actuator clips at it, and the gains are
+        synthesized for the saturated loop (generalized sector condition),
+        with a region of attraction or an invariant set inside the region
+        where the sector condition holds.
+    gain_bound : float, optional
+        kappa: require ||K_j||_2 <= kappa for every rule (saturated synthesis).
+    shape : array_like, optional
+        Saturated designs: the directions along which the region of
+        attraction is enlarged (default: its volume).
+    explain : bool
+        When the synthesis fails, ``cert.reasons`` also say which optional
+        requirement (input bound, output bound, decay rate) binds, found by
+        re-solving without each, and the tightest value of it that is
+        feasible (a short bisection; :mod:`tsfuzzy.certificates.diagnosis`),
+        or that none is the cause. The verdict never changes. Default True.
+    hinf : (C, D), optional
+        Gains minimizing the certified L2 gain from the disturbance w (entering
+        through ``ts.E``) to z = C x + D u
+        (:func:`tsfuzzy.certificates.hinf.synthesize_hinf`).
+    cost : (Q, R), optional
+        Guaranteed-cost gains: a certified bound J <= x0^T P x0 on
+        J = int (x^T Q x + u^T R u) dt, minimized by ``objective``.
+    objective : {"x0", "trace", "worst"}, optional
+        What a guaranteed-cost synthesis minimizes: the bound from ``x0``,
+        the trace of P, or the worst case over the region.
+    lyapunov : {"quadratic", "fuzzy"}
+        "fuzzy": gains with a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
+        (:func:`tsfuzzy.certificates.fuzzy_lyapunov.synthesize_fuzzy`).
+    membership_rate : float, array_like or "max", optional
+        phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
+        certificate (a number, one per rule, or "max").
+
+    Returns
+    -------
+    Design
+        The gains (None when not certified), the certificate and the model.
+
+    See Also
+    --------
+    certify : the same LMIs for gains given.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ts = tsf.TSModel.from_matrices([[[0, 1], [-1, -1]], [[0, 1], [-2, -1]]], [[[0], [1]]],
+    ...                                memberships=lambda x: np.stack([np.ones(x.shape[:-1]) / 2] * 2, -1))
+    >>> design = tsf.synthesize(ts, decay_rate=0.5)
+    >>> design.verified, design.gains.shape
+    (True, (2, 1, 2))
     """
     ts = as_ts_model(ts)  # a control.StateSpace: a one-rule LTI model (tsfuzzy.interop)
     taken, result = route("synthesize", synthesize, dict(locals()))  # discrete, cost, L2 gain, saturation

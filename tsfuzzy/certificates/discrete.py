@@ -1,7 +1,7 @@
 """Discrete-time TS models: quadratic stability and PDC synthesis, re-verified in numpy.
 
 For x(k+1) = sum_i sum_j h_i h_j G_ij x(k), G_ij = A_i - B_i K_j (the PDC
-u = -sum_j h_j K_j x on a model with ``sampling_time`` set), V(x) = x^T P x
+u = -sum_j h_j K_j x on a model with ``dt`` set), V(x) = x^T P x
 decreases by at least the factor sigma^2 per step when (Schur complements of
 G^T P G - sigma^2 P < 0)
 
@@ -273,8 +273,8 @@ def dispatch(entry, values: dict):
     options = {k: v for k, v in values.items() if k in params}
     for name, value in options.items():
         if name not in _HANDLED and not _is_default(value, params[name].default):
-            raise ParameterError(f"{name}={value!r} is not implemented for discrete-time models (sampling_time="
-                                 f"{values['ts'].sampling_time:g} s); leave it at its default "
+            raise ParameterError(f"{name}={value!r} is not implemented for discrete-time models (dt="
+                                 f"{values['ts'].dt:g} s); leave it at its default "
                                  f"{params[name].default!r}")
     ts, relaxation = options.pop("ts"), options.pop("relaxation", "wtg1996")
     if "gains" in params:
@@ -300,7 +300,7 @@ def _check(ts: TSModel, synthesis: bool, relaxation, options: dict) -> tuple[Any
                              "bound holds on); without input_bound they would be ignored")
     if args.input_bound is not None and not synthesis:
         raise ParameterError("input_bound is a synthesis option for discrete-time models (with x0 or phi)")
-    T = float(ts.sampling_time)  # type: ignore[arg-type]
+    T = float(ts.dt)  # type: ignore[arg-type]
     rate = args.decay_rate
     sigma: float | str | None = None if rate is None else ("max" if rate == "max" else float(np.exp(-float(rate) * T)))
     return args, sigma
@@ -330,7 +330,7 @@ def _base(prob: _Problem, args) -> dict:
     return dict(kind="quadratic-stability", relaxation=args.relaxation,
                 relaxation_reference=DISCRETE_RELAXATIONS[args.relaxation], degree=1, solver=args.solver,
                 tolerance=args.tolerance, region=ts.region, state_names=ts.state_names, model=model_info(ts),
-                scope=(f"discrete-time (sampling time T = {ts.sampling_time:g} s), x(k+1) = sum h_i h_j "
+                scope=(f"discrete-time (sampling time T = {ts.dt:g} s), x(k+1) = sum h_i h_j "
                        f"(A_i - B_i K_j) x(k): " + scope_of(ts) + membership_scope(ts)),
                 diagnosis=tuple(f"rule {i + 1} ({r.label}): |eigenvalues of A_i| "
                                 f"{np.round(np.sort(np.abs(np.linalg.eigvals(r.A)))[::-1], 6).tolist()}"
@@ -359,7 +359,7 @@ def _evidence(prob: _Problem, att: _Attempt):
 
 def _certificate(prob: _Problem, args, sigma, att: _Attempt | None, reasons: list[str]) -> Certificate:
     """The certificate of an attempt (None: not run because a necessary condition fails)."""
-    ts, T = prob.ts, float(prob.ts.sampling_time)  # type: ignore[arg-type]
+    ts, T = prob.ts, float(prob.ts.dt)  # type: ignore[arg-type]
     base = _base(prob, args)
     if att is None:
         return Certificate(verified=False, status="not certified", reasons=tuple(reasons),
@@ -428,7 +428,7 @@ def _run(ts: TSModel, K, relaxation, options: dict) -> Certificate:
 
 
 def certify_discrete(ts: TSModel, gains, relaxation: str = "wtg1996", **options: Any) -> Certificate:
-    """:func:`tsfuzzy.certify` for a discrete-time model (``ts.sampling_time`` set).
+    """:func:`tsfuzzy.certify` for a discrete-time model (``ts.dt`` set).
 
     Parameters
     ----------
@@ -463,7 +463,7 @@ def synthesize_discrete(ts: TSModel, relaxation: str = "wtg1996", **options: Any
     Parameters
     ----------
     ts : TSModel
-        Discrete-time rules (``sampling_time`` set).
+        Discrete-time rules (``dt`` set).
     relaxation : {"wtg1996", "tanaka1998"}
     **options
         ``decay_rate``, ``input_bound`` (with ``x0`` or ``phi``), ``tolerance``, ``solver``, as in

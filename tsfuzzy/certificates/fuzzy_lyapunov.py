@@ -172,10 +172,10 @@ def check_fuzzy_model(ts):
     """
     from .arguments import check_model
 
-    if getattr(ts, "sampling_time", None) is not None:
+    if getattr(ts, "is_discrete", False):  # a TSModel with dt set (a control.StateSpace has a dt of its own)
         raise ParameterError(
-            f'lyapunov="fuzzy" is for continuous-time TS models; this one is discrete-time (sampling_time='
-            f"{ts.sampling_time:g} s): its conditions (with dh/dt) do not apply to x(k+1) = ... ; use the "
+            f'lyapunov="fuzzy" is for continuous-time TS models; this one is discrete-time (dt='
+            f"{ts.dt:g} s): its conditions (with dh/dt) do not apply to x(k+1) = ... ; use the "
             "quadratic discrete-time certificate (the default lyapunov)")
     if not ts.has_memberships:
         raise ParameterError(

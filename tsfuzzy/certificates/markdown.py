@@ -15,7 +15,7 @@ import numpy as np
 
 from .._markdown import fmt, fmt_down, fmt_up, matrix_table, named, render_html, round_long_numbers, table, unit_for
 
-__all__ = ["certificate_markdown", "certificate_html", "input_names_of", "recorded_units", "claim_sentence"]
+__all__ = ["certificate_markdown", "certificate_html", "input_names_of", "recorded_units", "claim_sentence", "abs_tex"]
 
 
 def input_names_of(cert: Any, input_names: Sequence[str] | None = None) -> tuple[str, ...]:
@@ -58,18 +58,19 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
     inputs = input_names_of(cert, input_names)
 
     def on(ext: Mapping[str, float]) -> str:
-        return ", ".join(f"|{k}| <= {_with(v, unit_for(k, names, units))}" for k, v in ext.items())
+        return ", ".join(f"${abs_tex(k)} \\le$ {_with(v, unit_for(k, names, units))}" for k, v in ext.items())
 
     sat = (" with the actuator clipping at " + ", ".join(
-        f"|{n}| <= {_with(u, unit_for(n, names, units))}" for n, u in zip(inputs, cert.saturation["u_max"]))
+        f"${abs_tex(n)} \\le$ {_with(u, unit_for(n, names, units))}" for n, u in zip(inputs, cert.saturation["u_max"]))
         if cert.saturation else "")
     if cert.bounds and "outputs" in cert.bounds:  # (an L2-gain certificate's bounds hold "l2_gain": hinf.py)
         b = cert.bounds
-        outs = "; ".join(f"|{k}| <= {_with(v, unit_for(k, names, units))}" for k, v in b["outputs"].items())
-        start = (f"for the loop{sat} and x0 with x^T P x <= {fmt_down(cert.saturation['level'])} (its region of "
-                 "attraction), " if cert.saturation else "")
-        return (f"**Claim:** {start}V(x(t)) <= 1 + (V(x0) - 1) e^(-alpha t) with V = x^T P x and alpha = "
-                f"{fmt_down(b['alpha'])} 1/s, so the ellipsoid x^T P x <= 1 is invariant and attracts; on it {outs}.")
+        outs = "; ".join(f"${abs_tex(k)} \\le$ {_with(v, unit_for(k, names, units))}" for k, v in b["outputs"].items())
+        start = (f"for the loop{sat} and $x_0$ with $x_0^\\top P x_0 \\le {fmt_down(cert.saturation['level'])}$ (its "
+                 "region of attraction), " if cert.saturation else "")
+        return (f"**Claim:** {start}$V(x(t)) \\le 1 + (V(x_0) - 1)\\,e^{{-\\alpha t}}$ with $V = x^\\top P x$ and "
+                f"$\\alpha = {fmt_down(b['alpha'])}$ 1/s, so the ellipsoid $x^\\top P x \\le 1$ is invariant and "
+                f"attracts; on it {outs}.")
     if cert.bounds and "fuzzy_lyapunov" in cert.bounds:  # conditional on the membership rates (fuzzy_lyapunov.py)
         fl, roa = cert.bounds["fuzzy_lyapunov"], cert.region_of_attraction or {}
         return (f"**Claim:** conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
@@ -78,12 +79,19 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
                 f"P_k) x <= {fmt_down(fl['level'])}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
     roa = cert.region_of_attraction
     level = cert.saturation["level"] if cert.saturation else (roa["level"] if roa else None)
-    decay = f", with V' <= -2 alpha V, alpha = {fmt_down(cert.decay_rate)} 1/s" if cert.decay_rate else ""
+    decay = (f", with $\\dot V \\le -2\\alpha V$, $\\alpha = {fmt_down(cert.decay_rate)}$ 1/s" if cert.decay_rate
+             else "")
     if level is not None and level > 0:
         ext = f"; on it {on(roa['extents'])}" if roa and roa.get("extents") else ""
         return (f"**Claim (region of attraction):** every trajectory of the loop{sat} that starts in "
-                f"x^T P x <= {fmt_down(level)} stays in it and tends to 0{decay}{ext}.")
-    return f"**Claim:** V(x) = x^T P x decreases along every trajectory of the model{decay}."
+                f"$x^\\top P x \\le {fmt_down(level)}$ stays in it and tends to 0{decay}{ext}.")
+    return f"**Claim:** $V(x) = x^\\top P x$ decreases along every trajectory of the model{decay}."
+
+
+def abs_tex(name: str) -> str:
+    """``|name|`` in LaTeX (Greek state names as letters)."""
+    greek = ("theta", "omega", "alpha", "phi", "delta", "sigma")
+    return f"|\\{name}|" if name in greek else f"|{name}|"
 
 
 def _seconds(t: float) -> str:
@@ -130,8 +138,9 @@ def _summary(cert: Any, units: Mapping[str, str] | None, inputs: Sequence[str]) 
         sat = cert.saturation
         rows += [("saturation: the actuator's limit", ", ".join(f"|{n}| <= {_with(u, u_unit)}"
                                                                for n, u in zip(inputs, sat["u_max"]))),
-                 ("saturation: region of attraction", f"x^T P x <= {fmt(sat['level'])}"),
                  ("saturation: linear region (no input saturates)", f"x^T P x <= {fmt(sat['linear_level'])}")]
+        if not cert.region_of_attraction:
+            rows.append(("saturation: region of attraction", f"x^T P x <= {fmt_down(sat['level'])}"))
     if cert.gain_bound:
         rows.append(("max_j ||K_j||_2", f"{fmt(cert.gain_bound['achieved'])} (asked <= "
                      f"{fmt(cert.gain_bound['requested'])})"))

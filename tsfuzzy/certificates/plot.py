@@ -194,5 +194,5 @@ def plot_region(cert: Certificate, *, states: Sequence[Any] = (0, 1), simulation
     ax.set_xlabel(axis_label(xi, names, units))
     ax.set_ylabel(axis_label(xj, names, units))
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", borderaxespad=0.0)
+    ax.legend(loc="best", fontsize="small", framealpha=0.9)  # inside: beside a neighbouring panel it is not cut
     return ax

@@ -40,7 +40,30 @@ class RobustMap:
     ``bounds`` the certified bound on the output (NaN where not verified),
     ``margins`` the re-check's worst margin (NaN where the solver gave none);
     ``saturation`` the actuator limit the certificates are of (None: the
-    linear loop u = -K x).
+    linear loop u = -K x). What :func:`tsfuzzy.robust_certification` returns.
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        The plant parameters of the grid's axes ("mass" or a field of the friction law).
+    values : tuple of ndarray
+        The values along each axis.
+    output : str
+        The state whose final value the certificates bound.
+    verified : ndarray of bool
+        The verdict at each grid point (one axis per parameter).
+    bounds : ndarray
+        The certified bound on the output (NaN where not verified).
+    margins : ndarray
+        The re-check's worst margin (NaN where the solver gave none).
+    seconds : float
+        The wall time of the whole map.
+    saturation : ndarray or None
+        The actuator limit of the certificates (None: the linear loop).
+    fraction : float
+        The share of the grid certified.
+    worst : dict
+        The worst grid point (see the property).
     """
 
     parameters: tuple[str, ...]

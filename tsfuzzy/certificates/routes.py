@@ -96,7 +96,8 @@ def _uses_saturation(entry: str, a: dict) -> bool:
 ROUTES: tuple[tuple[str, Callable[[str, dict], bool], Callable[[str, Callable, dict], Any]], ...] = (
     ("fuzzy Lyapunov", lambda entry, a: (a.get("lyapunov", "quadratic") != "quadratic"
                                          or a.get("membership_rate") is not None), _fuzzy),
-    ("discrete-time", lambda entry, a: getattr(a["ts"], "sampling_time", None) is not None, _discrete),
+    # a TSModel with dt set (is_discrete: a control.StateSpace has a dt of its own)
+    ("discrete-time", lambda entry, a: getattr(a["ts"], "is_discrete", False), _discrete),
     ("guaranteed cost", lambda entry, a: (a["cost"] is not None or a["objective"] is not None
                                           or (entry == "certify" and a["x0"] is not None)), _cost),
     ("L2 gain", lambda entry, a: a["hinf"] is not None, _hinf),

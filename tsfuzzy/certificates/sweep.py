@@ -39,7 +39,25 @@ __all__ = ["FeasibilityMap", "feasibility_map"]
 
 @dataclass(frozen=True, eq=False)
 class FeasibilityMap:
-    """verified[i, j] for x = xs[i], y = ys[j]; margins are the re-check's worst margins."""
+    """verified[i, j] for x = xs[i], y = ys[j]; margins are the re-check's worst margins.
+
+    What :func:`tsfuzzy.feasibility_map` returns.
+
+    Attributes
+    ----------
+    xs, ys : ndarray
+        The grid's values along its two axes.
+    relaxation : str
+        The relaxation used at every point.
+    mode : str
+        "analysis" (gains given) or "synthesis".
+    verified : ndarray of bool, shape (len(xs), len(ys))
+        The re-checked verdict at each point.
+    margins : ndarray, shape (len(xs), len(ys))
+        The re-check's worst margin at each point.
+    seconds : float
+        The wall time of the whole map.
+    """
 
     xs: np.ndarray
     ys: np.ndarray
@@ -54,14 +72,33 @@ class FeasibilityMap:
         return self.seconds / self.verified.size
 
     def plot(self, ax=None, **kwargs):
-        """Draw the map (certified points filled) on a matplotlib axis."""
+        """Draw the map on a matplotlib axis: certified points as filled squares, the others as red crosses.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw (default: the current axes).
+        color : str, optional
+            The certified points' colour (default ``"tab:blue"``).
+        legend : bool, optional
+            Label both kinds of point in a legend inside the axes (default False: a map's legend covers
+            points; ``ax.get_legend_handles_labels()`` gives the handles for one legend of a whole figure).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         import matplotlib.pyplot as plt
 
         ax = ax or plt.gca()
         X, Y = np.meshgrid(self.xs, self.ys, indexing="ij")
-        ax.scatter(X[~self.verified], Y[~self.verified], s=6, c="0.8", marker=".")
-        ax.scatter(X[self.verified], Y[self.verified], s=10, c=kwargs.get("color", "tab:blue"), marker="s")
+        ax.scatter(X[self.verified], Y[self.verified], s=24, c=kwargs.get("color", "tab:blue"), marker="s",
+                   label="certified")
+        ax.scatter(X[~self.verified], Y[~self.verified], s=22, c="tab:red", marker="x", linewidths=1.2,
+                   label="not certified")
         ax.set_title(f"{self.relaxation} ({self.mode}): {int(self.verified.sum())} of {self.verified.size}")
+        if kwargs.get("legend", False):
+            ax.legend(loc="best", fontsize="small", framealpha=0.85)
         return ax
 
     # --- for a notebook ---------------------------------------------------------------------------
@@ -167,6 +204,8 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
     ----------
     family : callable
         ``family(x, y) -> TSModel``; every member must have the same sizes and memberships structure.
+    xs, ys : array_like
+        The grid's values along its two axes (each 1-D, finite).
     gains : callable, optional
         ``gains(ts) -> (r, m, n)`` for analysis maps (e.g. pole placement per rule).
     decay_rate : float
@@ -182,6 +221,11 @@ def feasibility_map(family, xs, ys, relaxation: str = "wtg1996", *, gains=None, 
         as serial's, value for value.
     progress : bool or str
         A tqdm progress bar over the rows (a string is its label).
+
+    Returns
+    -------
+    FeasibilityMap
+        The verdict and the re-check's margin at every grid point.
 
     Raises
     ------

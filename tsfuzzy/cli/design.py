@@ -1,4 +1,4 @@
-"""``tsfuzzy design FILE``: run a design file, write its report, print the verdict, choose the exit status.
+"""``tsfuzzy design FILE``: run a design file (or a shipped design by name), write its report, print the verdict.
 
 Exit status: 0 certified and no validation run contradicts the
 certificate; 1 not certified, or a run contradicts it (named in the verdict
@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..design import pipeline
+from ..design.shipped import resolve_design
 from ..design.spec import load_design
 from ..exceptions import DesignFileError, TsfuzzyError
 from ..reports.design_report import write_design_report
@@ -67,7 +68,8 @@ def run_design_file(path: str | Path, out: str | Path | None = None,
     Parameters
     ----------
     path : str or Path
-        The design file (TOML).
+        The design file (TOML), or the name of a shipped design
+        (:func:`~tsfuzzy.design.shipped.resolve_design`).
     out : str or Path, optional
         The output folder.
     progress : callable, optional
@@ -84,6 +86,7 @@ def run_design_file(path: str | Path, out: str | Path | None = None,
     """
     say = _Say(progress or print, bool(bars))
     try:
+        path = resolve_design(path)
         spec = load_design(path)
     except DesignFileError as exc:
         _error(exc)

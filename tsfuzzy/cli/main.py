@@ -1,4 +1,4 @@
-"""``tsfuzzy`` command line: ``tsfuzzy paper``, ``tsfuzzy design FILE``.
+"""``tsfuzzy`` command line: ``tsfuzzy paper``, ``tsfuzzy design FILE|NAME``, ``tsfuzzy designs``, ``tsfuzzy verify``.
 
 Exit status: 0 success (for ``design``: certified, and no validation run
 contradicts the certificate); 1 not certified, or a validation run
@@ -47,6 +47,31 @@ def _cmd_design(args) -> int:
     return run_design_file(args.file, args.out, progress=_progress, bars=bars)
 
 
+def _cmd_designs(args) -> int:
+    from ..design.shipped import design_summary, shipped_designs
+
+    if getattr(args, "reference", False):  # the design-file reference, generated from the loader's own tables
+        from ..design.reference import design_file_reference
+
+        print(design_file_reference(heading_level=1))
+        return 0
+    names = shipped_designs()
+    if not names:
+        print("tsfuzzy: error: no shipped designs found (no designs folder next to the package)", file=sys.stderr)
+        return 2
+    width = max(map(len, names))
+    for name, path in names.items():
+        print(f"{name:<{width}}  {design_summary(path)}")
+    return 0
+
+
+#: Where ``tsfuzzy design --help`` sends a reader for the format of a design file.
+DESIGN_FILE_REFERENCE = ("The design-file format (every table and key) is in the design-file reference: "
+                         "tsfuzzy designs --reference prints it (the docs site's design-file page, "
+                         "docs/design-file.md, is the same text), and the docstring of tsfuzzy.design.spec "
+                         "(python -m pydoc tsfuzzy.design.spec).")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, with its usage errors as one line on stderr (exit 2)."""
 
@@ -70,13 +95,23 @@ def build_parser() -> argparse.ArgumentParser:
                                         "report.html, certificate.json and figures. Exit 0 certified, "
                                         "and every validation run agrees or is not covered by the "
                                         "certificate; 1 not certified, or a run contradicts it; 2 bad input; "
-                                        "3 internal error (traceback in OUT/error.log).")
-    design.add_argument("file", type=Path, help="a design file (TOML)")
+                                        "3 internal error (traceback in OUT/error.log).",
+                            epilog="FILE is a path, or the name of a shipped design (e.g. lugre_saturated; "
+                                   "tsfuzzy designs lists them), run from any directory. "
+                                   + DESIGN_FILE_REFERENCE)
+    design.add_argument("file", metavar="FILE", help="a design file (TOML), or the name of a shipped design")
     design.add_argument("--out", type=Path, default=None, help="output folder (default out/<design name>)")
     design.add_argument("--progress", action="store_true",
                         help="progress bars on stderr during the validation and a [robustness] sweep (default: "
                              "only when stderr is a terminal)")
     design.set_defaults(func=_cmd_design)
+    designs = sub.add_parser("designs", help="list the shipped designs (name and what each one is)",
+                             description="List the design files shipped with tsfuzzy, one line each: its name "
+                                         "(for tsfuzzy design NAME) and the first sentence of its description.")
+    designs.add_argument("--reference", action="store_true",
+                         help="print the design-file reference instead: every table and key, what it means, its "
+                              "allowed values and default (generated from the loader's own tables)")
+    designs.set_defaults(func=_cmd_designs)
     add_verify_parser(sub)
     return p
 

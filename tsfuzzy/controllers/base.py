@@ -20,13 +20,28 @@ __all__ = ["Controller", "Feedback", "StateFeedback"]
 
 
 class Controller:
-    """Base class. Stateless controllers only implement :meth:`output`."""
+    """Base class. Stateless controllers only implement :meth:`output`.
+
+    A controller with states of its own (a PID's integral) sets ``n_states``
+    and implements :meth:`derivative` too; :func:`tsfuzzy.simulate` integrates
+    them with the plant's.
+
+    Attributes
+    ----------
+    n_states : int
+        The number of the controller's own states (0 for a static law).
+    state_names : tuple of str
+        Their names.
+    dt : float or None
+        The sampling period (s) a digital law was designed for; None for a
+        continuous-time law.
+    """
 
     n_states: int = 0
     state_names: tuple[str, ...] = ()
     plant: Any  # set on the bound copy by :meth:`bind`
     #: the sampling period (s) a digital law was designed for; None: a continuous-time law
-    sampling_time: float | None = None
+    dt: float | None = None
 
     def bind(self, plant) -> "Controller":
         """A bound copy of this controller, ready for ``plant`` (resolves indices, checks compatibility).
@@ -53,7 +68,25 @@ class Controller:
 
 
 class Feedback(Controller):
-    """Any static law u = law(t, x, r) given as a vectorized callable returning (..., m)."""
+    """Any static law u = law(t, x, r) given as a vectorized callable returning (..., m).
+
+    Parameters
+    ----------
+    law : callable
+        ``law(t, x, r)`` with x of shape (..., n) and the setpoint r, returning
+        the input of shape (..., m) (or (...,) for one input).
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> law = tsf.Feedback(lambda t, x, r: 10.0 * (r - x[..., 0]) - 2.0 * x[..., 1])
+    >>> law.n_states                    # a static law: simulate(plant, law, ...) runs it
+    0
+    >>> tsf.Feedback(3.0)
+    Traceback (most recent call last):
+    ...
+    tsfuzzy.exceptions.ArgumentTypeError: law must be callable, got float
+    """
 
     def __init__(self, law: Callable):
         if not callable(law):

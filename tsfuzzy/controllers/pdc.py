@@ -40,9 +40,9 @@ class PDC(StateFeedback):
         self.gains = K
 
     @property
-    def sampling_time(self) -> float | None:  # type: ignore[override]
+    def dt(self) -> float | None:  # type: ignore[override]
         """The period of a PDC designed on a discrete-time model (:func:`tsfuzzy.discretize`), else None."""
-        return getattr(self.ts, "sampling_time", None)
+        return getattr(self.ts, "dt", None)
 
     def bind(self, plant):
         if tuple(plant.state_names) != tuple(self.ts.state_names):

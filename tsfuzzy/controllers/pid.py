@@ -49,6 +49,10 @@ class PID(Controller):
         Anti-windup tracking time (default sqrt(Ti Td), or Ti without Td).
     measure : str
         The plant state fed back (default the plant's position).
+    setpoint_filter : float, optional
+        Time constant (s) of a first-order prefilter on the setpoint.
+    setpoint_rate : float, optional
+        Slope (m/s) of the ramp the setpoint is turned into.
     """
 
     def __init__(self, kp: float, Ti: float = np.inf, Td: float = 0.0, *, N: float = 10.0,

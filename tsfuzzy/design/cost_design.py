@@ -88,7 +88,7 @@ def _row(label: str, K: Any, cert: Certificate, plant: Any, ts: TSModel, control
     if not np.all(np.isfinite(K)):
         row["simulated_J"], row["note"] = None, "no finite gains"
         return row
-    step: dict[str, Any] = {"dt": v.dt or 1e-4} if v.method == "rk4" else {}
+    step: dict[str, Any] = {"step": v.step or 1e-4} if v.method == "rk4" else {}
     try:
         sim = simulate(plant, controller(ts, K, plant), v.t_final, x0=x0, method=v.method, n_points=v.n_points,
                        **step)

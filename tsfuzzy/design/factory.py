@@ -14,6 +14,11 @@ Anything else, a string that is not ``module:function``, an import that
 fails, a name that is not a callable, or a call that raises, is a
 :class:`~tsfuzzy.DesignFileError` naming ``plant.factory`` (or
 ``plant.parameters``): exit status 2 on the command line.
+
+Security: a design file with ``plant.factory`` is code. Running it imports
+the module it names (from the design file's folder first) and calls the
+function, which can do anything a Python script can. Run only design files
+you would run as Python scripts; tsfuzzy does not sandbox them.
 """
 
 from __future__ import annotations

@@ -15,10 +15,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._markdown import fmt, quantity, unit_for
+from ..certificates.caveats import certified_set, set_is_empty
 from ..certificates.certificate import Certificate
 from ..certificates.design import certify, refusal, synthesize
 from ..exceptions import DesignFileError
 from ..gains.lqr import rulewise_lqr
+from ..plants.base import Plant
 from ..seed import SEED_TSLQR
 from ..ts.discretize import discretize
 from ..ts.model import TSModel
@@ -71,8 +74,8 @@ class DesignResult:
     """
 
     spec: DesignSpec
-    plant: object
-    ts: object
+    plant: Plant
+    ts: TSModel
     gains: object
     certificate: Certificate
     comparisons: dict
@@ -98,7 +101,9 @@ class DesignResult:
     def verdict_line(self) -> str:
         """One line: the certificate's verdict, the validation's, and peak |u| against the limit."""
         cert, s = self.certificate, self.validation_summary
-        if cert.verified:
+        if set_is_empty(cert):  # a proof about the origin alone certifies no design
+            head = "NOT certified: the certified set is empty (region of attraction x^T P x <= 0)"
+        elif cert.verified:
             head = "conditionally certified (|dh_k/dt| <= phi_k assumed, sampled)" if cert.conditional else "certified"
         else:
             head = "NOT certified: " + ("; ".join(cert.reasons) or cert.status)
@@ -123,16 +128,31 @@ class DesignResult:
             val = f"validation agrees: {s['agrees']} of {runs} runs within the certificate"
             if s["not_covered"]:
                 val += f", {s['not_covered']} not covered"
+        uu = unit_for(self.plant.input_names[0], self.plant.state_names) if getattr(self.plant, "input_names", None) else ""
+        uu = " " + uu if uu else ""
         if s.get("peak_u") is not None:
             lim = s.get("u_limit")
-            lim_txt = "no limit" if lim is None else f"limit {lim if isinstance(lim, list) else format(lim, '.4g')}"
+            lim_txt = "no limit" if lim is None else \
+                f"limit {', '.join(fmt(v) for v in lim) if isinstance(lim, list) else fmt(lim)}{uu}"
             over = lim is not None and s["peak_u"] > float(np.max(lim)) * (1 + 1e-9)
-            val += (f"; peak |u| {s['peak_u']:.4g} ({lim_txt}" + (f", {s['u_limit_source']}" if lim is not None else "")
-                    + ")" + (", ABOVE the limit" if over else ""))
+            val += (f"; peak |u| {fmt(s['peak_u'])}{uu} ({lim_txt}" + (f", {s['u_limit_source']}" if lim is not None
+                                                                     else "") + ")" + (", ABOVE the limit" if over else ""))
+        if cert.verified:
+            val += self._set_clause()
         caveats = [r[len("caveat: "):].split(":")[0] for r in cert.reasons if r.startswith("caveat: ")]
         if cert.verified and caveats:  # true but not a design as it stands: said in the verdict, not a footnote
             val += "; caveats: " + "; ".join(caveats)
         return f"{head}; {val}"
+
+    def _set_clause(self) -> str:
+        """"; certified set: |x1| <= 0.0003 (0.02 % of the model's 1.5), ..." (the start set's extents per state)."""
+        names = tuple(self.plant.state_names)
+        parts = []
+        for k, e, half in certified_set(self.ts.region, self.certificate):
+            u = unit_for(k, names)
+            parts.append(f"|{k}| <= {quantity(e, u)}" + (
+                f" ({quantity(100 * e / half, '%')} of the model's {quantity(half, u)})" if half else ""))
+        return "; certified set: " + ", ".join(parts) if parts else ""
 
 
 def _weight(values, n, name, spec):
@@ -236,8 +256,8 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     _check_lengths(spec, plant)
     models = model_builder(spec)
     ts = models.build(spec, built)
-    if spec.model.sampling_time is not None:  # a digital PDC: the model sampled with a zero-order hold per rule
-        ts = discretize(ts, spec.model.sampling_time)
+    if spec.model.dt is not None:  # a digital PDC: the model sampled with a zero-order hold per rule
+        ts = discretize(ts, spec.model.dt)
     timings["model"] = time.perf_counter() - t0
     say(f"model: {ts.kind}, {ts.n_rules} rules ({timings['model']:.1f} s)")
     _check_lengths(spec, plant, ts)
@@ -279,6 +299,6 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
                                                      progress="robustness" if bars else False)
         say(f"robustness: {int(rmap.verified.sum())} of {rmap.verified.size} points certified "
             f"({timings['robustness']:.1f} s)")
-    passed = bool(cert.verified and summary and summary["verdict"] != "contradicts")
+    passed = bool(cert.verified and not set_is_empty(cert) and summary and summary["verdict"] != "contradicts")
     return DesignResult(spec, plant, ts, gains, cert, comparisons, sim, rows, passed, timings, summary, tuple(sims),
                         final, cost, rmap)

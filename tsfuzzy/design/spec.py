@@ -19,7 +19,7 @@ Layout::
                    region = {v = [-0.5, 0.5]}; points = {v = [...]}; membership = "triangular" | "gaussian";
                    theta_max_deg, omega_max (pendulum-sector); setpoint_rate = rho (m/s) and
                    velocity_bound = "auto" | number (m/s, LuGre only) for friction-bounds;
-                   sampling_time = T (s): the model discretized (zero-order hold), a digital PDC
+                   dt = T (s): the sampling period; the model discretized (zero-order hold), a digital PDC
     [gains]        method = "rulewise-lqr" | "synthesis" | "guaranteed-cost"; Q = [diagonal] or [[matrix]]; R = ...;
                    objective = "x0" | "trace" | "worst" (guaranteed-cost; see tsfuzzy.design.toolbox_keys);
                    hinf = {C = "x" or [[...]], D = [[...]]} (synthesis: the smallest certified L2 gain);
@@ -32,7 +32,7 @@ Layout::
     [certificate]  relaxation; degree; decay_rate; output (a state name); compare = ["pid", "rulewise-lqr"];
                    lyapunov = "quadratic" | "fuzzy" and membership_rate = phi | [phi_k] | "max" (also in
                    [gains] for a synthesis; see tsfuzzy.design.toolbox_keys)
-    [validation]   setpoints = [...] (servo); initial_states = [[...], ...]; t_final; method; dt (rk4 only,
+    [validation]   setpoints = [...] (servo); initial_states = [[...], ...]; t_final; method; step (rk4 only,
                    default 1e-4 s); n_points; u_max (actuator limit in the simulations; default
                    gains.saturation, the certified limit)
     [robustness]   grid = {mass = [0.5, 5.0, 20], Fs = [10.0, 40.0, 20]} (parameter = [start, stop, count]:
@@ -45,9 +45,12 @@ A key that does not apply to the design is refused, not ignored
 decay rate of a synthesis design (its certificate is the synthesis's own; set
 them in ``[gains]``) unless equal to those of ``[gains]``; a decay rate on a
 friction-bounds (invariant-ellipsoid) model, whose rate is searched; ``degree``
-for a relaxation other than ``polya``; ``dt`` for an adaptive method; the
+for a relaxation other than ``polya``; ``step`` for an adaptive method; the
 synthesis keys of a rule-wise LQR design and Q/R of a synthesis; model keys
-of another model type; servo keys on the pendulum; input_bound or phi with
+of another model type; keys renamed in tsfuzzy 0.2 by their new name
+(``model.sampling_time`` is ``model.dt``, as in python-control, and
+``validation.dt``, the rk4 step, is ``validation.step``: :data:`RENAMED`);
+servo keys on the pendulum; input_bound or phi with
 gains.saturation / gain_bound (the saturated loop bounds |u| by the actuator);
 velocity_bound on a friction other than LuGre; [reference] rate without a
 model.setpoint_rate, or larger than it. Booleans are never
@@ -78,13 +81,18 @@ ALLOWED = {
     "": {"name", "description", "plant", "model", "gains", "certificate", "validation", "reference", "robustness"},
     "plant": {"type", "friction", "friction_params", "motor", "mass", "factory", "parameters"},
     "model": {"type", "region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate",
-              "velocity_bound", "sampling_time"},
+              "velocity_bound", "dt"},
     "gains": {"method", "Q", "R", "relaxation", "degree", "decay_rate", "input_bound", "x0", "phi", "saturation",
               "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate"},
     "reference": {"rate"},
     "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate"},
-    "validation": {"setpoints", "initial_states", "t_final", "method", "dt", "n_points", "u_max"},
+    "validation": {"setpoints", "initial_states", "t_final", "method", "step", "n_points", "u_max"},
     "robustness": {"grid", "executor", "workers"},
+}
+#: keys a design file of an earlier tsfuzzy used, refused with their new name
+RENAMED = {
+    ("model", "sampling_time"): "model.dt (the sampling period, named as in python-control)",
+    ("validation", "dt"): "validation.step (the rk4 step; dt is the sampling period, model.dt)",
 }
 CHOICES = {
     ("plant", "type"): ("servo", "pendulum", "factory"),
@@ -102,6 +110,9 @@ class _Reader:
     def __init__(self, path, table, data):
         self.path, self.table, self.data = path, table, data
         unknown = set(data) - ALLOWED[table]
+        for key in sorted(unknown):
+            if (table, key) in RENAMED:
+                raise DesignFileError(f"{path}: {table}.{key} is {RENAMED[table, key]} now; rename the key")
         if unknown:
             where = f"[{table}]" if table else "the top level"
             raise DesignFileError(f"{path}: unknown key {sorted(unknown)[0]!r} in {where}; "
@@ -184,7 +195,7 @@ class ModelSpec:
     omega_max: float = 2.0
     setpoint_rate: float | None = None
     velocity_bound: object = None
-    sampling_time: float | None = None
+    dt: float | None = None  # the sampling period of a digital PDC
 
 
 @dataclass(frozen=True)
@@ -229,7 +240,7 @@ class ValidationSpec:
     initial_states: tuple = ()
     t_final: float = 2.0
     method: str = "lsoda"
-    dt: float | None = None
+    step: float | None = None  # the rk4 step
     n_points: int = 1001
     u_max: object = None
 
@@ -297,7 +308,7 @@ def load_design(path) -> DesignSpec:
     model = ModelSpec(m.get("type", str, required=True), m.get("region", dict), m.get("points", dict),
                       m.get("membership", str, "triangular"), m.get("theta_max_deg", float, 60.0, positive=True),
                       m.get("omega_max", float, 2.0, positive=True), m.get("setpoint_rate", float, positive=True),
-                      _velocity_bound(m), m.get("sampling_time", float, None, positive=True))
+                      _velocity_bound(m), m.get("dt", float, None, positive=True))
     if model.type in ("sector",) and not model.region:
         raise m._err("region", "is required for a sector model")
     if model.type == "local" and not model.points:
@@ -332,7 +343,7 @@ def load_design(path) -> DesignSpec:
     val = ValidationSpec(tuple(_number_list(v, "setpoints", [0.0], depth=(1,))),
                          tuple(tuple(x) for x in (_number_list(v, "initial_states", [], depth=(2,)) or [])),
                          v.get("t_final", float, 2.0, positive=True), v.get("method", str, "lsoda"),
-                         v.get("dt", float, None, positive=True), v.get("n_points", int, 1001, minimum=2), u_max)
+                         v.get("step", float, None, positive=True), v.get("n_points", int, 1001, minimum=2), u_max)
     ref = ReferenceSpec(tables["reference"].get("rate", float, None, positive=True))
     robust = parse_robustness(tables["robustness"]) if top.given("robustness") else None
     spec = DesignSpec(name, str(path), top.get("description", str, ""), plant, model, gains, cert, val, ref, robust)
@@ -341,7 +352,7 @@ def load_design(path) -> DesignSpec:
     return spec
 
 
-#: The most rk4 steps a validation run may take (t_final / dt).
+#: The most rk4 steps a validation run may take (t_final / step).
 RK4_MAX_STEPS = 2_000_000
 
 #: Values per output point of a validation run assumed before the plant is built (states, controller states and
@@ -387,7 +398,7 @@ def check_applicability(spec: DesignSpec, tables: dict) -> None:
     """Refuse every key that the design given would not use (see the module notes)."""
     p, m, g, c, v, ref = [tables[t] for t in ("plant", "model", "gains", "certificate", "validation", "reference")]
     _check_plant_and_model(spec, p, m, v)
-    check_toolbox_keys(spec, m, g, c, v)  # guaranteed cost, sampling_time (issue 10)
+    check_toolbox_keys(spec, m, g, c, v)  # guaranteed cost, model.dt (issue 10)
     for key in ("region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate", "velocity_bound"):
         if m.given(key) and key not in _MODEL_KEYS[spec.model.type]:
             raise m._err(key, f"does not apply to model.type = {spec.model.type!r}"
@@ -432,16 +443,16 @@ def check_applicability(spec: DesignSpec, tables: dict) -> None:
     val = spec.validation
     if val.t_final > T_FINAL_MAX:
         raise v._err("t_final", f"= {val.t_final:g} s is longer than the {T_FINAL_MAX:g} s tsfuzzy simulates")
-    if val.method in ADAPTIVE and val.dt is not None:
-        raise v._err("dt", f"applies to method = 'rk4' only; validation.method = {val.method!r} chooses its "
-                           "own steps")
-    dt = val.dt if val.dt is not None else (1e-4 if val.method == "rk4" else None)
-    if dt is not None:
-        if dt > val.t_final:
-            raise v._err("dt", f"= {dt:g} s is longer than validation.t_final = {val.t_final:g} s")
-        if val.t_final / dt > RK4_MAX_STEPS:
-            raise v._err("t_final", f"/ validation.dt = {val.t_final:g} / {dt:g} = {val.t_final / dt:.3g} rk4 "
-                                    f"steps; at most {RK4_MAX_STEPS:g}")
+    if val.method in ADAPTIVE and val.step is not None:
+        raise v._err("step", f"applies to method = 'rk4' only; validation.method = {val.method!r} chooses its "
+                             "own steps")
+    step = val.step if val.step is not None else (1e-4 if val.method == "rk4" else None)
+    if step is not None:
+        if step > val.t_final:
+            raise v._err("step", f"= {step:g} s is longer than validation.t_final = {val.t_final:g} s")
+        if val.t_final / step > RK4_MAX_STEPS:
+            raise v._err("t_final", f"/ validation.step = {val.t_final:g} / {step:g} = {val.t_final / step:.3g} "
+                                    f"rk4 steps; at most {RK4_MAX_STEPS:g}")
     runs = max(len(val.initial_states), 1) * max(len(val.setpoints), 1)
     try:  # the validation's arrays, before any solve: a plant of up to VALIDATION_COLUMNS values per point
         check_output_size(val.n_points, runs, VALIDATION_COLUMNS, name="validation.n_points")

@@ -1,4 +1,4 @@
-"""Design-file keys of the LMI toolbox (issue 10): guaranteed cost, L2 gain, fuzzy Lyapunov, ``model.sampling_time``.
+"""Design-file keys of the LMI toolbox (issue 10): guaranteed cost, L2 gain, fuzzy Lyapunov, ``model.dt``.
 
 :func:`check_toolbox_keys` is called by :func:`tsfuzzy.design.spec.check_applicability`;
 it refuses, by name, every key these designs would not use:
@@ -16,11 +16,11 @@ it refuses, by name, every key these designs would not use:
   (``friction-bounds``), no decay rate, bounds, x0, saturation, moving setpoint
   or sampling; the validation runs are shown, not judged (the L2 gain is a
   statement from x(0) = 0 over all disturbances, not an envelope of a run);
-* ``model.sampling_time = T`` (s): the TS model is discretized with a
+* ``model.dt = T`` (s): the TS model is discretized with a
   zero-order hold per rule (:func:`tsfuzzy.discretize`), the gains are
   synthesized on it (``method = "synthesis"``; relaxation ``"wtg1996"`` or
   ``"tanaka1998"``), and the validation runs the sampled law on the continuous
-  plant (``simulate(..., sample_time=T)``); not with a disturbance model,
+  plant (``simulate(..., dt=T)``); not with a disturbance model,
   rule-wise LQR (continuous-time Riccati gains), or a saturating actuator;
 * ``lyapunov = "fuzzy"`` with ``membership_rate = phi`` (a number > 0, one
   per rule, or ``"max"``): a fuzzy (membership-dependent) Lyapunov function
@@ -32,7 +32,7 @@ it refuses, by name, every key these designs would not use:
   ``[certificate]`` may repeat the gains' values, not change them. The model
   must have memberships and a region (``sector``, ``pendulum-sector``, or a
   factory's model), in continuous time, without a disturbance (not
-  ``friction-bounds``, not ``model.sampling_time``). The validation judges
+  ``friction-bounds``, not ``model.dt``). The validation judges
   V(x(t)) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts
   in the reported ellipsoid, and the assumed rate bound along it.
 """
@@ -79,27 +79,27 @@ def check_toolbox_keys(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
         _check_cost(spec, g, c)
     if spec.gains.hinf is not None:
         _check_hinf(spec, m, g, c)
-    T = spec.model.sampling_time
+    T = spec.model.dt
     if T is None:
         return
     if spec.model.type == "friction-bounds":
-        raise m._err("sampling_time", "does not apply to model.type = 'friction-bounds': invariant-ellipsoid "
+        raise m._err("dt", "does not apply to model.type = 'friction-bounds': invariant-ellipsoid "
                                       "certificates (a disturbance E w) have no discrete-time form here")
     if method != "synthesis":
         why = ("rule-wise LQR gains are continuous-time Riccati gains" if method == "rulewise-lqr"
                else "the guaranteed-cost LMIs are continuous-time")
-        raise m._err("sampling_time", f"applies to gains.method = 'synthesis' only ({why}); got "
+        raise m._err("dt", f"applies to gains.method = 'synthesis' only ({why}); got "
                                       f"gains.method = {method!r}")
     if spec.gains.relaxation not in DISCRETE_RELAXATIONS:
-        raise g._err("relaxation", f"= {spec.gains.relaxation!r} has no discrete-time form (model.sampling_time "
+        raise g._err("relaxation", f"= {spec.gains.relaxation!r} has no discrete-time form (model.dt "
                                    f"is set); choose one of {list(DISCRETE_RELAXATIONS)}")
     for key in ("saturation", "gain_bound"):
         if g.given(key):
-            raise g._err(key, "does not apply with model.sampling_time: the saturated loop's LMIs are "
+            raise g._err(key, "does not apply with model.dt: the saturated loop's LMIs are "
                               "continuous-time")
     if T > spec.validation.t_final:
         raise v._err("t_final", f"= {spec.validation.t_final:g} s is shorter than one sampling period "
-                                f"(model.sampling_time = {T:g} s)")
+                                f"(model.dt = {T:g} s)")
 
 
 def parse_hinf(g: Any) -> tuple | None:
@@ -137,7 +137,7 @@ def _check_hinf(spec: Any, m: Any, g: Any, c: Any) -> None:
         if g.given(key):
             raise g._err(key, "does not apply with gains.hinf: the L2-gain LMIs are not combined with other "
                               "requirements")
-    for key in ("setpoint_rate", "velocity_bound", "sampling_time"):
+    for key in ("setpoint_rate", "velocity_bound", "dt"):
         if m.given(key):
             raise m._err(key, "does not apply with gains.hinf (the L2-gain certificate is of the model without it)")
     if c.given("output"):
@@ -215,8 +215,8 @@ def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
     if spec.model.type == "friction-bounds":
         raise m._err("type", "= 'friction-bounds' has a disturbance E w, which the fuzzy-Lyapunov certificate does "
                              "not cover (it states V' < 0 for w = 0); use lyapunov = 'quadratic'")
-    if m.given("sampling_time"):
-        raise m._err("sampling_time", "does not apply with lyapunov = 'fuzzy' (the fuzzy-Lyapunov LMIs are "
+    if m.given("dt"):
+        raise m._err("dt", "does not apply with lyapunov = 'fuzzy' (the fuzzy-Lyapunov LMIs are "
                                       "continuous-time)")
     r = g if fuzzy == "gains" else c
     relaxation = gs.relaxation if fuzzy == "gains" else cs.relaxation

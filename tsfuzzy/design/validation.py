@@ -112,7 +112,7 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     P = np.asarray(cert.P, dtype=float)
     g = spec.gains
     sat = None if not cert.saturation else np.asarray(cert.saturation["u_max"], dtype=float)
-    T = getattr(ts, "sampling_time", None)
+    T = getattr(ts, "dt", None)
     if T is not None:  # a digital PDC: the certificate is of the discretized TS model (issue 10)
         sigma = float(np.exp(-float(cert.decay_rate or 0.0) * T))
         return Claim("model only", P, idx=idx, sample_time=float(T), sigma=sigma,
@@ -464,11 +464,11 @@ def run_validation(spec, plant, ts, controller, cert, final=None, *, setpoints: 
     if rate is not None:
         runs = [(None if r is None else SetpointRamp(r, rate), x, src) for r, x, src in runs]
     opts: dict[str, Any] = dict(method=v.method, n_points=v.n_points, u_max=u_lim)
-    if getattr(ts, "sampling_time", None) is not None:  # the digital PDC, held between samples
-        opts["sample_time"] = float(ts.sampling_time)
+    if getattr(ts, "dt", None) is not None:  # the digital PDC, held between samples
+        opts["dt"] = float(ts.dt)
     if v.method == "rk4":
-        opts["dt"] = v.dt or 1e-4
-        opts["max_steps"] = int(np.ceil(v.t_final / opts["dt"])) + 1
+        opts["step"] = v.step or 1e-4
+        opts["max_steps"] = int(np.ceil(v.t_final / opts["step"])) + 1
     batch, sims = _simulate_runs(plant, controller, v, runs, opts, setpoints, rate, executor, progress)
     rows = []
     for (r, x0, source), s in zip(runs, sims):

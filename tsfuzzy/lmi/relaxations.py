@@ -364,6 +364,8 @@ POLYA = Relaxation(
 POLYA_UNNORMALIZED = replace(POLYA, name="polya-unnormalized", slacks=lambda r: (),
                              conditions=_polya_conditions_unnormalized)
 
+#: The PDC relaxations by name (``"wtg1996"``, ``"tanaka1998"``, ``"tuan2001"``, ``"liu-zhang2003"``, ``"polya"``):
+#: each a :class:`Relaxation`, the ``relaxation=`` of :func:`tsfuzzy.certify` and :func:`tsfuzzy.synthesize`.
 RELAXATIONS = {rel.name: rel for rel in (WTG1996, TANAKA1998, TUAN2001, LIU_ZHANG2003, POLYA)}
 
 

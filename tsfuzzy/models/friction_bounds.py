@@ -202,6 +202,25 @@ class SetpointRamp(Reference):
     r(t) = initial + sign(final - initial) min(rate (t - start), |final - initial|) for t >= start,
     so |r'(t)| <= rate everywhere (r' jumps at the ends of the ramp; its
     higher derivatives are reported as zero).
+
+    Parameters
+    ----------
+    final : float
+        The setpoint at the end of the move (m).
+    rate : float
+        The ramp's speed |r'| (m/s, > 0): at most the model's
+        ``setpoint_rate`` for the certificate to cover the move.
+    initial : float
+        The setpoint before the move.
+    start : float
+        When the move starts (s).
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ramp = tsf.SetpointRamp(0.01, 0.045)
+    >>> round(ramp.duration, 4), ramp(np.array([0.0, 0.1, 1.0])).tolist()
+    (0.2222, [0.0, 0.0045, 0.01])
     """
 
     def __init__(self, final: float, rate: float, *, initial: float = 0.0, start: float = 0.0):
@@ -267,6 +286,24 @@ def closed_loop_model(ts: TSModel, *, gains: Any = None, pid: Any = None, sigma0
     (delta vertex, gain) a vertex. ``pid``: a linear :class:`~tsfuzzy.PID`
     on the position, adding its two states. Certify the result with a zero
     gain: ``certify(cl, np.zeros((1, cl.n_states)))``.
+
+    Parameters
+    ----------
+    ts : TSModel
+        A continuous-time friction-bounds model (:func:`tsfuzzy.friction_disturbance_model`).
+    gains : array_like, optional
+        The state-feedback gain(s) closing the loop, in one of the layouts above.
+    pid : PID, optional
+        A linear PID on the position instead of ``gains``.
+    sigma0 : float, optional
+        The bristle stiffness that turns a gain on z into one on w = sigma0 z
+        (needed with a gain on z).
+
+    Returns
+    -------
+    TSModel
+        The closed loop as a polytope (no memberships) with its disturbance
+        matrix, ready for :func:`tsfuzzy.certify` with a zero gain.
     """
     ts.require_continuous("closed_loop_model", "close the loop on the continuous-time model, then discretize it")
     As, B, E = ts.As, ts.Bs[0], ts.E

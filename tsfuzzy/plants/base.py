@@ -18,6 +18,27 @@ class Plant:
     Subclasses set ``state_names`` and ``input_names`` and implement
     :meth:`dynamics`, which must accept batches: ``x`` of shape ``(..., n)``
     and ``u`` of shape ``(..., m)``, returning ``(..., n)``.
+
+    Attributes
+    ----------
+    state_names : tuple of str
+        The names of the states, in the order of x.
+    input_names : tuple of str
+        The names of the inputs, in the order of u (default ``("u",)``).
+    position_state : str
+        The state a position setpoint applies to (default ``"x"``).
+    n_states, n_inputs : int
+        The lengths of x and u.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> class Integrator(tsf.Plant):
+    ...     state_names = ("x",)
+    ...     def dynamics(self, t, x, u):
+    ...         return np.asarray(u, dtype=float)
+    >>> Integrator().n_states, Integrator().equilibrium(2.0)
+    (1, array([2.]))
     """
 
     state_names: tuple[str, ...] = ()
@@ -100,6 +121,9 @@ class NonlinearPlant(Plant):
         The state a setpoint refers to (default: the first state).
     jacobian : callable, optional
         ``jacobian(x, u) -> (A, B)``; finite differences otherwise.
+    vectorized : bool
+        Whether ``dynamics`` accepts batches of states (default True); see
+        ``dynamics`` above.
 
     Examples
     --------
@@ -131,16 +155,48 @@ class NonlinearPlant(Plant):
         self._f = dynamics
         self._jac = jacobian
         self._vectorized = vectorized
+        self._batch_checked = not vectorized
 
     def dynamics(self, t, x, u):
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
+        if self._vectorized and x.ndim > 1 and not self._batch_checked:
+            return self._first_batch(t, x, u)
         if self._vectorized or x.ndim == 1:
             return np.asarray(self._f(t, x, u), dtype=float)
         u = np.broadcast_to(u, x.shape[:-1] + u.shape[-1:])
         out = np.empty_like(x)
         for idx in np.ndindex(x.shape[:-1]):
             out[idx] = self._f(t, x[idx], u[idx])
+        return out
+
+    def _first_batch(self, t, x, u):
+        """The first call on a batch of states: the function must give, state by state, what it gives for one.
+
+        A function written for one state of shape (n,) (scipy style: ``x[0]``, ``x[1]``) fails on x of shape
+        (N, n), or returns rows mixed up; compared here with up to three single states, once.
+        """
+        u_b = np.broadcast_to(u, x.shape[:-1] + u.shape[-1:])
+        flat_x, flat_u = x.reshape(-1, x.shape[-1]), u_b.reshape(-1, u_b.shape[-1])
+        pick = np.unique(np.linspace(0, flat_x.shape[0] - 1, min(3, flat_x.shape[0])).astype(int))
+        why = ""
+        try:
+            out = np.asarray(self._f(t, x, u), dtype=float)
+        except (IndexError, ValueError, TypeError) as exc:
+            out, why = None, f"it raised {type(exc).__name__}: {exc}"
+        if out is not None and out.shape != x.shape:
+            why = f"it returned shape {out.shape} for states of shape {x.shape}"
+        elif out is not None:
+            one = np.array([np.asarray(self._f(t, flat_x[k], flat_u[k]), dtype=float) for k in pick])
+            got = out.reshape(-1, x.shape[-1])[pick]
+            if not np.allclose(got, one, rtol=1e-10, atol=1e-12 * max(1.0, float(np.abs(one).max(initial=0)))):
+                why = "its rows differ from the same states given one at a time"
+        if why:
+            raise ShapeError(
+                f"the plant's dynamics function does not work on a batch of states x of shape (..., n) ({why}): "
+                "it looks written for one state of shape (n,), scipy style; pass vectorized=False to "
+                "NonlinearPlant (tsfuzzy then calls it once per state), or index the states as x[..., k]")
+        self._batch_checked = True
         return out
 
     def jacobian(self, x, u):

@@ -22,6 +22,31 @@ def inverted_pendulum(g: float = G, m: float = M_POLE, M: float = M_CART, l: flo
         x2' = (g sin x1 - a m l x2^2 sin(2 x1) / 2 - a cos(x1) u) / (4 l / 3 - a m l cos^2 x1),  a = 1/(m + M)
 
     (Wang, Tanaka, Griffin 1996; g = 9.8, m = 2, M = 8, l = 0.5).
+
+    Parameters
+    ----------
+    g : float
+        Gravity (m/s^2).
+    m : float
+        The pole's mass (kg).
+    M : float
+        The cart's mass (kg).
+    l : float
+        Half the pole's length (m).
+
+    Returns
+    -------
+    NonlinearPlant
+        States ``("theta", "omega")``, input ``("F",)``.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> plant = tsf.inverted_pendulum()
+    >>> plant.state_names, plant.input_names
+    (('theta', 'omega'), ('F',))
+    >>> plant.dynamics(0.0, np.array([0.1, 0.0]), np.array([0.0])).round(4)
+    array([0.    , 1.7235])
     """
     a = 1.0 / (m + M)
 

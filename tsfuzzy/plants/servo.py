@@ -175,6 +175,21 @@ class FrictionMass(_FrictionPlant):
     States ``("x", "v", "z")`` with LuGre friction, ``("x", "v")`` otherwise:
     x' = v, m v' = u - F(v, z), z' as in LuGre. The set-up of the classic
     LuGre experiments (Canudas de Wit et al. 1995).
+
+    Parameters
+    ----------
+    friction : CoulombViscous, Stribeck or LuGre
+        The friction law F; a :class:`~tsfuzzy.LuGre` law adds its bristle state z.
+    mass : float
+        The moving mass m in kg (> 0).
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> tsf.FrictionMass(tsf.LuGre.seed(), mass=2.0).state_names
+    ('x', 'v', 'z')
+    >>> tsf.FrictionMass(tsf.CoulombViscous(Fc=1.0, sigma2=0.5)).state_names
+    ('x', 'v')
     """
 
     def __init__(self, friction, mass: float = 1.0):

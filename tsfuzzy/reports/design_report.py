@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 
 from ..certificates.markdown import certificate_markdown
-from .figures import legends, memberships_figure, phase_figure, png, response_figure
-from .._markdown import fmt, fmt_value, named, round_long_numbers, table, units_for
+from .figures import active_time, legends, memberships_figure, phase_figure, png, response_figure, run_style
+from .._markdown import fmt, fmt_down, fmt_value, named, round_long_numbers, table, units_for
 from .report import idle_sentence, model_markdown, write_files
+from .summary import command_line_markdown, summary_markdown
 
 __all__ = ["write_design_report", "design_certificate_json"]
 
@@ -37,6 +38,10 @@ _COLUMNS = {"setpoint": ("setpoint", "pos"), "rate": ("setpoint rate", "pos/s"),
             "max_V_over_envelope_at_samples": ("max V(x(kT)) / model envelope", ""),
             "max_V_over_prior_min": ("max V / earlier min V", ""), "max_rate_over_phi": ("max |dh/dt| / phi", ""), "verdict": ("verdict", ""),
             "detail": ("detail", "")}
+
+
+#: The columns of the first validation table (where each run starts); the others say how it went.
+_START_COLUMNS = ("setpoint", "rate", "move_time", "x0", "source", "V0")
 
 
 def _units(result: Any) -> dict[str, str]:
@@ -55,33 +60,58 @@ def _u_limit(result: Any) -> float | None:
 
 
 def _servo_figure(result: Any, runs: list, units: dict[str, str]) -> Any:
+    """x - r, friction and u against time: the start zoomed (left), the whole runs (right), one style per run."""
     from matplotlib.figure import Figure
 
     uname = result.plant.input_names[0]
-    fig = Figure(figsize=(9.0, 7.5), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True)
-    labels = [f"run {k + 1}: r = {fmt(float(np.asarray(sim.reference)[-1]) * 1e3)} mm" for k, sim in enumerate(runs)]
-    for sim, lab in zip(runs, labels):
-        ax[0].plot(sim.t, (sim.state("x") - sim.reference) * 1e3, lw=1, label=lab)
-        ax[1].plot(sim.t, sim.friction, lw=1, label=lab)
-        ax[2].plot(sim.t, sim.u[:, 0], lw=1, label=lab)
+    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    ax = fig.subplots(3, 2, sharex="col", sharey="row", width_ratios=(1.0, 1.4))
+    labels = [_run_label(k, row, sim) for k, (row, sim) in enumerate(zip(
+        [r for r, s in zip(result.validation, result.runs) if s is not None], runs))]
     b = (result.certificate.bounds or {}).get("outputs", {}).get("x")
-    if b:
-        what = "tube |x - r(t)|" if result.spec.model.setpoint_rate is not None else "bound"
-        ax[0].axhline(b * 1e3, color="k", ls="--", lw=1, label=f"certified {what} +-{fmt(b * 1e3)} mm")
-        ax[0].axhline(-b * 1e3, color="k", ls="--", lw=1)
-        ax[0].set_ylim(-3 * b * 1e3, 3 * b * 1e3)
     lim = _u_limit(result)
-    if lim is not None:
-        ax[2].axhline(lim, color="r", ls=":", lw=1, label=f"actuator limit +-{fmt(lim)} {units.get(uname, '')}")
-        ax[2].axhline(-lim, color="r", ls=":", lw=1)
-    ax[0].set_ylabel("x - r [mm]")
-    ax[1].set_ylabel("friction [N]")
-    ax[2].set_ylabel(named(uname, units.get(uname, "")))
-    ax[2].set_xlabel("t [s]")
-    ax[0].set_title("validation runs on the true plant")
-    legends(list(ax), labels)
+    for col in (0, 1):
+        for k, (sim, lab) in enumerate(zip(runs, labels)):
+            style = run_style(k)
+            ax[0, col].plot(sim.t, (sim.state("x") - sim.reference) * 1e3, lw=1, label=lab, **style)
+            ax[1, col].plot(sim.t, sim.friction, lw=1, label=lab, **style)
+            ax[2, col].plot(sim.t, sim.u[:, 0], lw=1, label=lab, **style)
+        if b:
+            what = "tube |x - r(t)|" if result.spec.model.setpoint_rate is not None else "bound"
+            ax[0, col].axhline(b * 1e3, color="k", ls="--", lw=1, label=f"certified {what} +-{fmt(b * 1e3)} mm")
+            ax[0, col].axhline(-b * 1e3, color="k", ls="--", lw=1)
+            ax[0, col].set_ylim(-3 * b * 1e3, 3 * b * 1e3)
+        if lim is not None:
+            ax[2, col].axhline(lim, color="r", ls=":", lw=1, label=f"actuator limit +-{fmt(lim)} {units.get(uname, '')}")
+            ax[2, col].axhline(-lim, color="r", ls=":", lw=1)
+    ax[0, 0].set_ylabel("x - r [mm]")
+    ax[1, 0].set_ylabel("friction [N]")
+    ax[2, 0].set_ylabel(named(uname, units.get(uname, "")))
+    t_max = max(float(np.asarray(s.t)[-1]) for s in runs)
+    # the start: until the runs that are not long moves settle (a 100 mm move at 45 mm/s lasts 2.2 s)
+    moves = [abs(float(np.asarray(s.reference)[-1])) / result.spec.reference.rate if result.spec.reference.rate
+             else 0.0 for s in runs]
+    short = [s for s, m in zip(runs, moves) if m < 0.02 * t_max] or runs
+    t_fast = active_time(short)
+    ax[2, 0].set_xlim(float(np.asarray(runs[0].t)[0]), t_fast)
+    ax[2, 0].set_xlabel(f"t [s] (the first {fmt(t_fast, 2)} s)")
+    ax[2, 1].set_xlabel(f"t [s] (the whole runs, {fmt(t_max, 2)} s)")
+    ax[0, 0].set_title("the start of the runs")
+    ax[0, 1].set_title("validation runs on the true plant")
+    for a in ax[:, 0]:
+        a.grid(alpha=0.3)
+    legends(list(ax[:, 1]), labels)
     return fig
+
+
+def _run_label(k: int, row: dict, sim: Any) -> str:
+    """"run 4: 1 mm, from x0 = (0.72 mm, 0 m/s, ...)": the move and where the run starts, so runs differ."""
+    r = float(np.asarray(sim.reference)[-1])
+    x0 = np.asarray(sim.x)[0]
+    if row.get("source") == "at rest at 0" or not np.any(x0):
+        return f"run {k + 1}: move {fmt(r * 1e3, 3)} mm from rest"
+    start = ", ".join(fmt(v * 1e3 if s == "x" else v, 2) for s, v in zip(sim.state_names[:3], x0[:3]))
+    return f"run {k + 1}: {fmt(r * 1e3, 3)} mm from (x [mm], v, i) = ({start})"
 
 
 def _figures(result: Any, units: dict[str, str]) -> dict[str, bytes]:
@@ -135,9 +165,9 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
                  f"{fmt_value(fl['membership_rate'])} (sampled max {fmt_value(fl['sampled_max_rate'])} over "
                  f"{fl['sample_points']} points of the certified set: a sample, not a proof)"
                  + (f"; the largest phi certified: {fmt(fl['phi_max'])}" if fl.get("phi_max") is not None else ""))
-    if spec.model.sampling_time is not None:
-        L.append(f"- digital PDC: the TS model sampled with a zero-order hold at T = {fmt(spec.model.sampling_time)} s "
-                 "(model.sampling_time); the certificate is of that discrete-time model, the validation runs the "
+    if spec.model.dt is not None:
+        L.append(f"- digital PDC: the TS model sampled with a zero-order hold at T = {fmt(spec.model.dt)} s "
+                 "(model.dt); the certificate is of that discrete-time model, the validation runs the "
                  "sampled law (held between samples) on the continuous plant")
     if cert.bounds and "l2_gain" in cert.bounds:
         L.append(f"- certified L2 gain: ||z||_2 <= {fmt(cert.bounds['l2_gain'])} ||w||_2 from x(0) = 0, z = C x + D u "
@@ -160,7 +190,7 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
     sat = cert.saturation
     if sat:
         L.append(f"- saturation certificate: |u| <= {', '.join(fmt(u) + uu for u in sat['u_max'])}, region of "
-                 f"attraction x^T P x <= {fmt(sat['level'])}, linear region x^T P x <= {fmt(sat['linear_level'])}")
+                 f"attraction x^T P x <= {fmt_down(sat['level'])}, linear region x^T P x <= {fmt(sat['linear_level'])}")
     if cert.bounds and cert.bounds.get("outputs"):
         name, b = next(iter(cert.bounds["outputs"].items()))  # an invariant ellipsoid's bound
         what = f"tube |{name} - r(t)|" if spec.model.setpoint_rate is not None else f"final bound |{name} - r|"
@@ -249,14 +279,26 @@ def _validation(result: Any, units: dict[str, str], idle: str) -> list[str]:
     names = tuple(result.plant.state_names)
     unit = {"pos": units.get(names[0], ""), "u": units.get(result.plant.input_names[0], ""), "s": "s",
             "pos/s": units.get(names[0], "") + "/s" if units.get(names[0]) else ""}
-    cols = [k for k in _COLUMNS if any(k in row for row in result.validation)]
-    head = ["run"]
-    for k in cols:
+    rows = result.validation
+    cols = [k for k in _COLUMNS if any(k in row for row in rows)]
+
+    def header(k: str) -> str:
         label, kind = _COLUMNS[k]
-        head.append(label + " (" + ", ".join(named(s, units.get(s, "")) for s in names) + ")" if kind == "states"
-                    else named(label, unit.get(kind, "")))
-    L += table(head, ([i + 1, *(row.get(k, "") for k in cols)] for i, row in enumerate(result.validation)))
-    L += ["", f"Runs: {summary['runs']}; agree: {summary['agrees']}; contradict: {summary['contradicts']}; "
+        return (label + " (" + ", ".join(named(s, units.get(s, "")) for s in names) + ")" if kind == "states"
+                else named(label, unit.get(kind, "")))
+
+    # a value every run shares is said once, above the tables; the rest in two tables that fit the page
+    same = [k for k in cols if len(rows) > 1 and all(k in r for r in rows)
+            and len({fmt_value(r[k]) for r in rows}) == 1 and k not in ("verdict", "detail")]
+    if same:
+        L += ["In every run: " + "; ".join(f"{header(k)} {fmt_value(rows[0][k])}" for k in same) + ".", ""]
+    cols = [k for k in cols if k not in same and not (k == "detail" and not any(r.get(k) for r in rows))]
+    split = [k for k in cols if k in _START_COLUMNS]
+    parts = [split, [k for k in cols if k not in split]] if len(cols) > 8 and split else [cols]
+    for part in parts:
+        L += table(["run", *map(header, part)], ([i + 1, *(row.get(k, "") for k in part)]
+                                                 for i, row in enumerate(rows))) + [""]
+    L += [f"Runs: {summary['runs']}; agree: {summary['agrees']}; contradict: {summary['contradicts']}; "
           f"not covered: {summary['not_covered']}. Validation verdict: **{summary['verdict']}**", ""]
     if idle:
         L += [idle, ""]
@@ -322,18 +364,13 @@ def _robustness(result: Any, units: dict[str, str]) -> list[str]:
 
 def _markdown(result: Any, figures: dict[str, bytes], units: dict[str, str]) -> str:
     spec, cert = result.spec, result.certificate
-    summary = result.validation_summary
     idle = idle_sentence(_runs(result), units=units, input_names=result.plant.input_names)
-    L = [f"# Design report: {spec.name}", "", round_long_numbers(spec.description), "",
-         f"Certificate: **{'conditionally certified' if cert.verified and cert.conditional else cert.status}**"
-         + (" (verified; the rate bound |dh_k/dt| <= phi_k assumed, sampled)" if cert.verified and cert.conditional
-            else " (verified)" if cert.verified else ""), "",
-         f"Scope of the certificate: {round_long_numbers(cert.scope)}", "",
-         f"Validation: **{summary.get('verdict', 'not run')}**" +
-         (f" ({summary['claim']})" if summary.get("claim") else ""), "",
-         f"Verdict line: {result.verdict_line()}", "", f"Exit status: {result.exit_status}", ""]
+    L = [f"# Design report: {spec.name}", ""] + summary_markdown(result, units)
     if idle:
         L += [idle, ""]
+    L += [round_long_numbers(spec.description), "", f"Scope of the certificate: {round_long_numbers(cert.scope)}"
+          + (" (the rate bound |dh_k/dt| <= phi_k assumed, sampled)" if cert.verified and cert.conditional else ""),
+          ""]
     L += _designed(result, units)
     L += [certificate_markdown(cert, units=units, input_names=result.ts.input_names, level=2), ""]
     L += _gains(result) + _comparisons(result) + _cost(result) + _validation(result, units, idle)
@@ -341,6 +378,7 @@ def _markdown(result: Any, figures: dict[str, bytes], units: dict[str, str]) -> 
     L += [model_markdown(result.ts, units=units), ""]
     if figures:
         L += ["## Figures", ""] + [f"![{name}]({name})\n" for name in figures]
+    L += command_line_markdown(result)
     L += ["Timings: " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items())]
     return "\n".join(L) + "\n"
 

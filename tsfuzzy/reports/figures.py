@@ -15,7 +15,8 @@ import numpy as np
 
 from .._markdown import fmt, named
 
-__all__ = ["png", "ellipse", "response_figure", "phase_figure", "memberships_figure", "in_display_units", "legends"]
+__all__ = ["png", "ellipse", "response_figure", "phase_figure", "memberships_figure", "in_display_units", "legends",
+           "run_style", "active_time"]
 
 
 def png(fig: Any, dpi: int = 90) -> bytes:
@@ -43,6 +44,33 @@ def ellipse(P: Any, level: float, n: int = 400) -> np.ndarray:
     L = np.linalg.cholesky(np.asarray(P, dtype=float))
     th = np.linspace(0.0, 2.0 * np.pi, n)
     return np.asarray(np.linalg.solve(L.T, np.vstack([np.cos(th), np.sin(th)])) * np.sqrt(level))
+
+
+def run_style(k: int) -> dict[str, Any]:
+    """Colour and line style of run ``k``: 10 colours, then the same colours dashed, dotted, dash-dotted."""
+    from matplotlib import colormaps
+
+    return {"color": colormaps["tab10"](k % 10), "ls": ("-", "--", ":", "-.")[(k // 10) % 4]}
+
+
+def active_time(sims: Sequence[Any], share: float = 0.02) -> float:
+    """The time by which every run has settled: after it, no state nor input moves more than ``share`` of its range.
+
+    The validation figures are drawn on [0, 1.2 x this time] (at most the runs' end): a run that settles in
+    0.05 s is not drawn on 3 s.
+    """
+    end = 0.0
+    for sim in sims:
+        t = np.asarray(sim.t, dtype=float)
+        for y in (np.asarray(sim.x, dtype=float).T, np.atleast_2d(np.asarray(sim.u, dtype=float).T),
+                  np.atleast_2d(np.asarray(sim.x, dtype=float)[:, 0] - np.asarray(sim.reference, dtype=float))):
+            dev = np.abs(y - y[:, -1:])
+            span = np.ptp(y, axis=1, keepdims=True)
+            moving = np.any(dev > share * np.where(span > 0, span, np.inf), axis=0)
+            if np.any(moving):
+                end = max(end, float(t[min(np.flatnonzero(moving)[-1] + 1, len(t) - 1)]))
+    t_max = max(float(np.asarray(s.t)[-1]) for s in sims)
+    return t_max if end <= 0 else min(t_max, 1.2 * end)
 
 
 def legends(axes: Sequence[Any], run_labels: Sequence[str] = ()) -> None:
@@ -76,8 +104,8 @@ def response_figure(sims: Sequence[Any], labels: Sequence[str], *, units: Mappin
     fig, axes = _figure(len(names) + m, size=(9.0, 1.9 * (len(names) + m) + 0.6))
     for k, name in enumerate(names):
         f, unit = in_display_units(units.get(name, ""))
-        for sim, lab in zip(sims, labels):
-            axes[k].plot(sim.t, f * sim.state(name), lw=1, label=lab)
+        for j, (sim, lab) in enumerate(zip(sims, labels)):
+            axes[k].plot(sim.t, f * sim.state(name), lw=1, label=lab, **run_style(j))
         if k == 0 and any(np.any(np.asarray(s.reference) != 0) for s in sims):
             for j, sim in enumerate(sims):
                 axes[k].plot(sim.t, f * np.asarray(sim.reference), "k--", lw=0.8,
@@ -87,8 +115,8 @@ def response_figure(sims: Sequence[Any], labels: Sequence[str], *, units: Mappin
         ax = axes[len(names) + i]
         name = input_names[i] if i < len(input_names) else f"u{i + 1}"
         unit = units.get(name, "")
-        for sim, lab in zip(sims, labels):
-            ax.plot(sim.t, sim.u[:, i], lw=1, label=lab)
+        for j, (sim, lab) in enumerate(zip(sims, labels)):
+            ax.plot(sim.t, sim.u[:, i], lw=1, label=lab, **run_style(j))
         if u_limit is not None and i < len(u_limit):
             _limit_lines(ax, float(u_limit[i]), f"actuator limit {_unit_text(u_limit[i], unit)}", ":", "r")
         if input_bound is not None:
@@ -96,7 +124,10 @@ def response_figure(sims: Sequence[Any], labels: Sequence[str], *, units: Mappin
                          "--", "tab:orange")
         ax.set_ylabel(named(name, unit))
     legends(axes, labels)
-    axes[-1].set_xlabel("t [s]")
+    t_end, t_max = active_time(sims), max(float(np.asarray(s.t)[-1]) for s in sims)
+    axes[-1].set_xlim(float(np.asarray(sims[0].t)[0]), t_end)
+    axes[-1].set_xlabel("t [s]" + (f" (the runs settle by {fmt(t_end, 2)} s; they end at {fmt(t_max, 2)} s)"
+                                   if t_end < t_max else ""))
     if title:
         axes[0].set_title(title)
     return fig
@@ -136,7 +167,7 @@ def phase_figure(P: Any, level: float, *, state_names: Sequence[str], units: Map
             ax.plot(fi * np.array([a0, a1, a1, a0, a0]), fk * np.array([b0, b0, b1, b1, b0]), color="0.6", ls="--",
                     lw=1, label="the model's region")
     for j, (x, lab) in enumerate(runs):
-        line, = ax.plot(fi * x[:, i], fk * x[:, k], lw=1, label=lab)
+        line, = ax.plot(fi * x[:, i], fk * x[:, k], lw=1, label=lab, **run_style(j))
         ax.plot(fi * x[0, i], fk * x[0, k], "o", ms=4, color=line.get_color(), label="starts" if j == 0 else None)
     ax.plot([0], [0], "k+", ms=10, label="equilibrium")
     ax.set_xlabel(named(state_names[i], ui))

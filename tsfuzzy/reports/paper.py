@@ -64,7 +64,7 @@ def simulate_run(run: PaperRun):
     smc = run.controller == "smc"
     t_final = g["t_final_smc"] if smc else g["t_final_pid"]
     fixed = smc or run.friction == "stribeck"
-    opts = dict(method="rk4", dt=g["rk4_dt"]) if fixed else dict(method="lsoda", rtol=1e-7)
+    opts = dict(method="rk4", step=g["rk4_dt"]) if fixed else dict(method="lsoda", rtol=1e-7)
     return simulate(plant, _controller(run), t_final, reference=g["setpoint_m"], n_points=4001, **opts)
 
 

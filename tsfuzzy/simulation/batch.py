@@ -13,7 +13,7 @@ member, when the closed loop is one the compiled kernel
   :class:`~tsfuzzy.controllers.StateFeedback` or a one-gain
   :class:`~tsfuzzy.PDC` (a linear state feedback);
 * the setpoint is constant (a number or N of them), the law acts
-  continuously (no ``sample_time``), with or without ``u_max``;
+  continuously (no sampling period ``dt``), with or without ``u_max``;
 * numba is installed (a dependency of tsfuzzy; without it the batch takes
   the generic LSODA path as before).
 
@@ -54,6 +54,9 @@ same arrays as one thread, since every member is integrated on its own.
 from __future__ import annotations
 
 import os
+import sys
+import threading
+from contextlib import contextmanager
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable
 
@@ -197,6 +200,31 @@ def batch_integrator(plant, ctrl, ref, limit, N: int) -> Callable[..., Any] | No
 MIN_MEMBERS_PER_THREAD = 32
 
 
+#: seconds a first kernel call may take before the compilation is announced (loading numba's cache takes less)
+COMPILE_NOTICE_AFTER = 2.0
+
+
+@contextmanager
+def _compile_notice(kernel):
+    """Announce on stderr, once, a first kernel call still running after COMPILE_NOTICE_AFTER s: numba compiling.
+
+    numba compiles the kernel on its first use after an install (about 30 s here) and caches it on disk; a
+    timer, not a guess about the cache, decides, so a cached load says nothing.
+    """
+    if kernel.integrate_members.signatures:
+        yield
+        return
+    timer = threading.Timer(COMPILE_NOTICE_AFTER, lambda: print(
+        "[tsfuzzy] compiling the batch simulation kernel (numba, once per install: about 30 s; it is cached "
+        "for later runs) ...", file=sys.stderr, flush=True))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+
+
 def _on_threads(kernel, y0, P, lugre, kind, args):
     """``kernel.integrate_members`` on interleaved slices of the members, one per core, on threads.
 
@@ -205,8 +233,9 @@ def _on_threads(kernel, y0, P, lugre, kind, args):
     """
     N = y0.shape[0]
     threads = max(1, min(os.cpu_count() or 1, 8, N // MIN_MEMBERS_PER_THREAD))
-    if threads == 1:
-        Y, status, _, _, last = kernel.integrate_members(y0, P, lugre, kind, *args)
+    if threads == 1 or not kernel.integrate_members.signatures:  # (the first call compiles: one thread)
+        with _compile_notice(kernel):
+            Y, status, _, _, last = kernel.integrate_members(y0, P, lugre, kind, *args)
         return Y, status, last
     # interleaved (members k, k + threads, ...): neighbouring members cost alike, so the threads finish together
     with ThreadPoolExecutor(threads) as pool:

@@ -39,9 +39,9 @@ def positive_number(name: str, value, *, what: str = "a positive finite number")
 def check_times(t_final, method, dt, n_points, max_steps, rtol):
     """Validate the time arguments of simulate; returns ``(t_final, dt, n_points)``.
 
-    Refused: t_final not in (0, T_FINAL_MAX]; ``dt`` for an adaptive method
-    (it would be ignored); for "rk4" a missing, non-positive or non-finite
-    ``dt``, ``dt > t_final`` (one coarse step), or more than ``max_steps`` steps.
+    Refused: t_final not in (0, T_FINAL_MAX]; ``step`` (the rk4 step, ``dt`` here) for an adaptive
+    method (it would be ignored); for "rk4" a missing, non-positive or non-finite step,
+    ``step > t_final`` (one coarse step), or more than ``max_steps`` steps.
     """
     t_final = positive_number("t_final", t_final, what="a positive finite number of seconds")
     if t_final > T_FINAL_MAX:
@@ -52,19 +52,19 @@ def check_times(t_final, method, dt, n_points, max_steps, rtol):
     max_steps = check_integer("max_steps", max_steps, minimum=1)
     if method in ADAPTIVE:
         if dt is not None:
-            raise ParameterError(f"dt={dt!r} applies to method='rk4' only; method={method!r} chooses its own "
+            raise ParameterError(f"step={dt!r} applies to method='rk4' only; method={method!r} chooses its own "
                                  "steps (set rtol/atol instead, or use method='rk4')")
         return t_final, None, int(n_points)
     if dt is None:
-        raise ParameterError("method='rk4' needs a positive step dt, got dt=None")
-    dt = positive_number("dt", dt, what="a positive finite step in s for method='rk4'")
+        raise ParameterError("method='rk4' needs a positive step, got step=None")
+    dt = positive_number("step", dt, what="a positive finite step in s for method='rk4'")
     if dt > t_final:
-        raise ParameterError(f"dt = {dt:g} s is longer than t_final = {t_final:g} s: rk4 would take one coarse "
-                             "step; give dt <= t_final")
+        raise ParameterError(f"step = {dt:g} s is longer than t_final = {t_final:g} s: rk4 would take one coarse "
+                             "step; give step <= t_final")
     n_steps = int(np.ceil(t_final / dt - 1e-9))
     if n_steps > max_steps:
-        raise ParameterError(f"t_final / dt = {t_final:g} / {dt:g} is {n_steps} rk4 steps, more than "
-                             f"max_steps = {max_steps}; raise dt or max_steps")
+        raise ParameterError(f"t_final / step = {t_final:g} / {dt:g} is {n_steps} rk4 steps, more than "
+                             f"max_steps = {max_steps}; raise step or max_steps")
     return t_final, dt, int(n_points)
 
 

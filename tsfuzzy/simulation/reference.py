@@ -14,7 +14,17 @@ __all__ = ["Reference", "Constant", "Step", "as_reference"]
 class Reference:
     """A position setpoint r(t). ``evaluate(t)`` returns (r, r', r'', r''').
 
-    Values may be arrays of shape (N,) for a batch of setpoints.
+    Values may be arrays of shape (N,) for a batch of setpoints. A subclass
+    implements ``evaluate``; calling a reference gives r(t) alone.
+
+    Attributes
+    ----------
+    size : int or None
+        The batch size of the setpoints, or None for a single one.
+
+    See Also
+    --------
+    Constant, Step, SetpointRamp
     """
 
     def evaluate(self, t):  # pragma: no cover - abstract
@@ -35,7 +45,23 @@ class Reference:
 
 @dataclass(frozen=True, eq=False)
 class Step(Reference):
-    """A step from ``initial`` to ``final`` at ``time`` (derivatives zero away from it)."""
+    """A step from ``initial`` to ``final`` at ``time`` (derivatives zero away from it).
+
+    Parameters
+    ----------
+    final : float or ndarray of shape (N,)
+        The setpoint after the step (an array: a batch of N setpoints).
+    time : float
+        When the step happens (s).
+    initial : float
+        The setpoint before it.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> tsf.Step(1.0, time=0.5)(np.array([0.0, 1.0]))
+    array([0., 1.])
+    """
 
     final: float | np.ndarray = 1.0
     time: float = 0.0
@@ -60,7 +86,19 @@ class Step(Reference):
 
 
 class Constant(Step):
-    """A constant setpoint (or a batch of them): a step that happened at t = -inf."""
+    """A constant setpoint (or a batch of them): a step that happened at t = -inf.
+
+    Parameters
+    ----------
+    value : float or ndarray of shape (N,)
+        The setpoint (an array: a batch of N setpoints, one run each).
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> float(tsf.Constant(0.2)(3.0)), tsf.Constant(np.array([0.001, 0.01])).size
+    (0.2, 2)
+    """
 
     def __init__(self, value: float | np.ndarray = 0.0):
         super().__init__(final=value, time=-np.inf, initial=0.0)

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._display import cut, input_unit, section_html, table_html, verdict_html, with_unit
 from ..exceptions import UnknownNameError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["Simulation"]
 
@@ -103,6 +107,55 @@ class Simulation:
     def error(self) -> np.ndarray:
         """Position error reference - position (the first state is the position)."""
         return self.reference - self.x[..., 0]
+
+    def to_response(self, *, input_names=None, title: str | None = None) -> "control.TimeResponseData":
+        """The trajectories as python-control's ``TimeResponseData`` (what ``control.input_output_response`` returns).
+
+        Laid out as :func:`tsfuzzy.to_iosystem` names the same loop: the outputs
+        are the plant's states, then its inputs as applied (clipped to
+        ``u_max``); the states are the plant's, then the controller's
+        (``controller.<name>``); the inputs are the applied inputs. A batch
+        becomes a multi-trace response (one trace per run).
+
+        Parameters
+        ----------
+        input_names : sequence of str, optional
+            Names of the plant's inputs (default ``u`` for one input, ``u[0]``, ``u[1]``, ... for more).
+        title : str, optional
+            The response's title.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Arrays (signals, time) for one run, (signals, runs, time) for a batch.
+
+        Examples
+        --------
+        >>> import numpy as np, tsfuzzy as tsf
+        >>> plant = tsf.NonlinearPlant(lambda t, x, u: -x + u, ["x"], ["u"])
+        >>> sim = tsf.simulate(plant, tsf.StateFeedback(np.array([[1.0]])), x0=[1.0], t_final=1.0, n_points=11)
+        >>> resp = sim.to_response()
+        >>> resp.outputs.shape, resp.output_labels
+        ((2, 11), ['x', 'u'])
+        """
+        import control
+
+        m = self.u.shape[-1]
+        names = list(input_names) if input_names is not None else (["u"] if m == 1 else [f"u[{k}]" for k in range(m)])
+        if len(names) != m:
+            raise UnknownNameError(f"input_names={list(names)!r} names {len(names)} inputs; the run has {m}")
+        nc = self.controller_states.shape[-1] if np.ndim(self.controller_states) == self.x.ndim else 0
+        ctrl = [f"controller.{k}" for k in range(nc)]
+
+        def signals(*arrays):  # (..., T, k) pieces -> (k, T) or (k, N, T)
+            a = np.concatenate([np.asarray(x, dtype=float) for x in arrays], axis=-1)
+            return np.moveaxis(a, -1, 0)
+
+        states = (self.x, self.controller_states) if nc else (self.x,)
+        return control.TimeResponseData(
+            np.asarray(self.t, dtype=float), signals(self.x, self.u), signals(*states), signals(self.u),
+            output_labels=[*self.state_names, *names], state_labels=[*self.state_names, *ctrl],
+            input_labels=names, title=title, multi_trace=self.batch)
 
     # --- for a notebook ---------------------------------------------------------------------------
     def _verdict(self) -> str:

@@ -25,12 +25,12 @@ def check_sample_time(sample_time, ctrl) -> float:
     Raises
     ------
     ParameterError
-        ``sample_time`` not a positive finite number, or a dynamic controller.
+        ``dt`` (simulate's sampling period) not a positive finite number, or a dynamic controller.
     """
-    T = positive_number("sample_time", sample_time, what="a positive finite sampling period in s")
+    T = positive_number("dt", sample_time, what="a positive finite sampling period in s")
     if ctrl.n_states:
         raise ParameterError(
-            f"sample_time={sample_time!r} applies to static state feedback (PDC, StateFeedback, Feedback); this "
+            f"dt={sample_time!r} (a digital law) applies to static state feedback (PDC, StateFeedback, Feedback); this "
             f"controller has {ctrl.n_states} states of its own ({', '.join(ctrl.state_names)}), whose digital "
             "form (a discretization of its own) tsfuzzy does not choose for you")
     return T

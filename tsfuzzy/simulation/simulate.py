@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._validation import renamed_keywords
 from ..controllers.base import Controller, Feedback
 from ..exceptions import ParameterError, SimulationError
 from .checks import check_times, check_u_max
@@ -75,12 +76,13 @@ def _batch_size(*sizes):
     return sizes.pop() if sizes else None
 
 
+@renamed_keywords(sample_time="dt")
 def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = None, t_final: float = 1.0, *,
              x0: ArrayLike | None = None, reference: ArrayLike | Callable[..., Any] | Reference = 0.0,
-             method: str = "lsoda", dt: float | None = None, rtol: float = 1e-6,
+             method: str = "lsoda", step: float | None = None, rtol: float = 1e-6,
              atol: ArrayLike | None = None, n_points: int = 2001, max_abs: float = 1e8,
              max_steps: int = 500_000, fast: bool = True, u_max: ArrayLike | None = None,
-             sample_time: float | None = None, executor: Any = None) -> Simulation:
+             dt: float | None = None, executor: Any = None) -> Simulation:
     """Simulate ``plant`` in closed loop with ``controller`` from 0 to ``t_final``.
 
     The controller's own states (integrators, filters, prefilters) are
@@ -105,7 +107,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         Position setpoint r(t).
     method : {"lsoda", "radau", "rk4"}
         See :mod:`tsfuzzy.simulation.methods` for the accuracy of each.
-    dt : float, optional
+    step : float, optional
         Step of "rk4" (required there, and at most ``t_final``); refused for the
         adaptive methods, which choose their own steps.
     rtol, atol : float
@@ -116,6 +118,8 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     max_abs : float
         Any state beyond this magnitude stops the run with a
         :class:`~tsfuzzy.SimulationError` naming the time and the state.
+    max_steps : int
+        The most integration steps a run may take.
     fast : bool
         For one trajectory with "lsoda" or "rk4", evaluate the right-hand side with
         plain floats when the plant, controller and reference offer it (the
@@ -126,12 +130,15 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         ``Simulation.u`` is the applied input, ``u_commanded`` the controller's,
         and ``saturated_fraction`` / ``saturated_time`` say how long each input
         was at its limit. None (default): no limit.
-    sample_time : float, optional
-        A digital controller: the law is evaluated at t_k = k T on x(t_k) and
-        its output held (zero-order hold) until t_{k+1}, against the
-        continuous plant, integrated period by period
-        (:mod:`tsfuzzy.simulation.sampled`; static state feedback only).
-        None (default): the law acts continuously.
+    dt : float, optional
+        The sampling period of a digital controller (python-control's name):
+        the law is evaluated at t_k = k dt on x(t_k) and its output held
+        (zero-order hold) until t_{k+1}, against the continuous plant,
+        integrated period by period (:mod:`tsfuzzy.simulation.sampled`; static
+        state feedback only). None (default): the law acts continuously.
+        (Before tsfuzzy 0.2, ``dt`` was the rk4 step and the period
+        ``sample_time``; ``sample_time=`` is refused, and so is ``dt`` with
+        method "rk4" but no ``step``, which is how the old rk4 call reads.)
     executor : None, concurrent.futures.Executor or dask.distributed.Client
         Run a batch as chunks of members on this executor, as in
         :func:`tsfuzzy.sweep` (e.g. ``ProcessPoolExecutor(2)``); the chunks
@@ -147,9 +154,9 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     Raises
     ------
     ParameterError
-        ``t_final`` not in (0, 1e6] s, ``dt`` missing, <= 0, not finite or longer
+        ``t_final`` not in (0, 1e6] s, ``step`` missing, <= 0, not finite or longer
         than ``t_final`` for "rk4" (or given for an adaptive method), more rk4
-        steps than ``max_steps``, ``u_max`` not positive and finite, ``sample_time``
+        steps than ``max_steps``, ``u_max`` not positive and finite, ``dt``
         longer than ``t_final``, or output arrays (``n_points`` per member) that
         would not fit in half of the machine's memory.
 
@@ -165,25 +172,30 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         return simulate_on(simulate, dict(locals()))
     if method not in METHODS:
         raise ParameterError(f"method={method!r} is not known; choose one of {sorted(METHODS)}")
-    t_final, dt, n_points = check_times(t_final, method, dt, n_points, max_steps, rtol)
+    if method == "rk4" and step is None and dt is not None:
+        raise ParameterError(f"method='rk4' needs its step as step=; dt={dt!r} is the sampling period of a digital "
+                             "controller (python-control's name; before tsfuzzy 0.2 dt was the rk4 step): give "
+                             "step= for the integrator, and dt= only for a law held between samples")
+    sample_time = dt
+    t_final, dt, n_points = check_times(t_final, method, step, n_points, max_steps, rtol)
     if (sample_time is not None and isinstance(sample_time, (int, float)) and not isinstance(sample_time, bool)
             and sample_time > t_final):
-        raise ParameterError(f"sample_time={sample_time!r} s is longer than t_final={t_final:g} s: the law would be "
-                             "evaluated once, at t = 0, and held for the whole run; give sample_time <= t_final")
+        raise ParameterError(f"dt={sample_time!r} s is longer than t_final={t_final:g} s: the law would be "
+                             "evaluated once, at t = 0, and held for the whole run; give dt <= t_final")
     limit = check_u_max(u_max, plant.n_inputs, plant.input_names)
     ref = as_reference(reference)
     if controller is None:
         controller = Feedback(lambda t, x, r: np.zeros(np.shape(x)[:-1] + (plant.n_inputs,)))
     elif not isinstance(controller, Controller):
         controller = Feedback(controller)
-    designed_T = getattr(controller, "sampling_time", None)  # a digital PDC's period (None: a continuous law)
+    designed_T = getattr(controller, "dt", None)  # a digital PDC's period (None: a continuous law)
     if designed_T is not None and sample_time is None:
-        raise ParameterError(f"this controller was designed on a discrete-time model (sampling_time={designed_T:g} s): "
-                             f"run it as a digital controller with sample_time={designed_T:g}")
+        raise ParameterError(f"this controller was designed on a discrete-time model (dt={designed_T:g} s): "
+                             f"run it as a digital controller with dt={designed_T:g}")
     if (designed_T is not None and isinstance(sample_time, (int, float)) and not isinstance(sample_time, bool)
             and abs(float(sample_time) - designed_T) > 1e-12 * designed_T):
-        raise ParameterError(f"sample_time={sample_time!r} is not the period the controller was designed for "
-                             f"(sampling_time={designed_T:g} s): a digital PDC is certified at its own period only")
+        raise ParameterError(f"dt={sample_time!r} is not the period the controller was designed for "
+                             f"(dt={designed_T:g} s): a digital PDC is certified at its own period only")
     ctrl = controller.bind(plant)
     n, nc = plant.n_states, ctrl.n_states
 

@@ -139,6 +139,30 @@ def local_model(lpv: QuasiLPV, points: dict[str, Sequence[float]], membership: s
     largest relative error ||A(theta(x)) - sum_j h_j A_j|| / ||A(theta(x))||
     over the grid's box is in ``ts.info["approximation_error"]`` and a
     certificate for it holds for the TS model, not for the plant.
+
+    Parameters
+    ----------
+    lpv : QuasiLPV
+        The plant's quasi-LPV form (e.g. :func:`tsfuzzy.quasi_lpv`).
+    points : dict
+        ``{state: [values]}``: the operating points along each state (at
+        least one value each); the rules sit at their product grid.
+    membership : {"triangular", "gaussian"}
+        The membership functions between the points.
+    samples : int
+        Points per axis of the grid on which the approximation error is measured.
+
+    Returns
+    -------
+    TSModel
+        One rule per grid point; ``ts.exact`` is False.
+
+    Examples
+    --------
+    >>> import tsfuzzy as tsf
+    >>> ts = tsf.local_model(tsf.quasi_lpv(tsf.Servo.seed("lugre")), {"v": [-0.5, 0.0, 0.5]})
+    >>> ts.n_rules, ts.exact
+    (3, False)
     """
     if membership not in ("triangular", "gaussian"):
         raise ParameterError(f"membership must be 'triangular' or 'gaussian', got {membership!r}")

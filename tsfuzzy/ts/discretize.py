@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from .._validation import check_real
+from .._validation import check_real, renamed_keywords
 from ..exceptions import ArgumentTypeError, ParameterError
 from .model import Rule, TSModel
 from .origin import ModelOrigin
@@ -62,22 +62,23 @@ def _finite(pair: tuple[np.ndarray, np.ndarray], T: float, label: str) -> tuple[
                          "constants")
 
 
-def discretize(ts: TSModel, T: float) -> TSModel:
-    """The discrete-time TS model of ``ts`` sampled with a zero-order hold at period ``T``.
+@renamed_keywords(T="dt", sampling_time="dt")
+def discretize(ts: TSModel, dt: float) -> TSModel:
+    """The discrete-time TS model of ``ts`` sampled with a zero-order hold at period ``dt``.
 
     Every rule (A_j, B_j) becomes (Ad_j, Bd_j) by :func:`zoh`; a disturbance
     input E_j is discretized with the rule's A_j in the same way (w held over
     the period); the memberships, region, pairs and names are kept, and the
-    model's ``sampling_time`` is ``T``. :func:`tsfuzzy.certify` and
+    model's ``dt`` is the sampling period. :func:`tsfuzzy.certify` and
     :func:`tsfuzzy.synthesize` then give discrete-time certificates
     (:mod:`tsfuzzy.certificates.discrete`).
 
     Parameters
     ----------
     ts : TSModel
-        A continuous-time model (``sampling_time`` None).
-    T : float
-        Sampling period in s, > 0.
+        A continuous-time model (``dt`` None).
+    dt : float
+        Sampling period in s, > 0 (python-control's name; ``T=`` is refused with a message).
 
     Returns
     -------
@@ -89,7 +90,7 @@ def discretize(ts: TSModel, T: float) -> TSModel:
     ArgumentTypeError
         ``ts`` is not a TS model.
     ParameterError
-        ``T`` not a positive finite number, so long that a rule's exponential
+        ``dt`` not a positive finite number, so long that a rule's exponential
         overflows, or ``ts`` already discrete-time.
 
     Notes
@@ -101,23 +102,23 @@ def discretize(ts: TSModel, T: float) -> TSModel:
     the exponential of the blend). A certificate of the discretized model
     therefore covers the discretized TS model, not the continuous plant; the
     sampled-data loop is validated by simulating the continuous plant under
-    the sampled law (``tsf.simulate(..., sample_time=T)``).
+    the sampled law (``tsf.simulate(..., dt=dt)``).
 
     Examples
     --------
     >>> import numpy as np, tsfuzzy as tsf
     >>> ts = tsf.TSModel.from_matrices([[[0.0, 1.0], [0.0, 0.0]]], [[[0.0], [1.0]]])
     >>> d = tsf.discretize(ts, 0.1)
-    >>> d.sampling_time, np.round(d.rules[0].B.ravel(), 6).tolist()
+    >>> d.dt, np.round(d.rules[0].B.ravel(), 6).tolist()
     (0.1, [0.005, 0.1])
     """
     if not isinstance(ts, TSModel):
         raise ArgumentTypeError(f"discretize needs a TSModel, got {type(ts).__name__} (a control.StateSpace: "
                                 "TSModel.from_matrices([sys]) first, or control.c2d)")
-    if ts.sampling_time is not None:
-        raise ParameterError(f"this TS model is already discrete-time (sampling_time={ts.sampling_time:g} s); "
+    if ts.dt is not None:
+        raise ParameterError(f"this TS model is already discrete-time (dt={ts.dt:g} s); "
                              "discretize the continuous-time model")
-    T = check_real("T", T, minimum=0.0, strict_minimum=True)
+    T = check_real("dt", dt, minimum=0.0, strict_minimum=True)
     rules, Es = [], []
     for j, rule in enumerate(ts.rules):
         with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused by name just below
@@ -130,11 +131,11 @@ def discretize(ts: TSModel, T: float) -> TSModel:
              "period): not the continuous plant")
     origin = ModelOrigin("discretize", "model", scope,
                          "the certificate is of the discretized TS model; the continuous plant under the sampled "
-                         "law is validated by simulation (simulate(..., sample_time=T)), not certified")
+                         "law is validated by simulation (simulate(..., dt=T)), not certified")
     info = dict(ts.info, discretized={"sampling_time": T, "method": "zero-order hold per rule",
                                       "from_kind": ts.kind})
     return TSModel(rules, state_names=ts.state_names, input_names=ts.input_names,
                    memberships=ts._memberships, kind=ts.kind, exact=False, region=ts.region,
                    pairs=ts.pairs if ts.has_memberships else None, max_active=ts.max_active,
                    structure_source="given" if ts.structure_given else "derived",
-                   E=E, w_max=ts.w_max, info=info, origin=origin, sampling_time=T)
+                   E=E, w_max=ts.w_max, info=info, origin=origin, dt=T)

@@ -162,6 +162,28 @@ class SchedulingVariable:
                              f"got {self.lipschitz!r}")
         object.__setattr__(self, "depends_on", tuple(self.depends_on))
 
+    def values(self, x):
+        """theta at ``x`` (states of shape (..., n), or intervals): ``func(x)``, with a sentence when it is not
+        numpy code.
+
+        Raises
+        ------
+        ParameterError
+            ``func`` fails on an array of states the way Python's ``math`` functions (or ``float()``)
+            do: tsfuzzy evaluates it on arrays and intervals, so it must use numpy (``np.sin``, ...).
+        """
+        try:
+            return self.func(x)
+        except TypeError as exc:
+            text = str(exc)
+            if not any(s in text for s in ("convert", "must be real number", "scalar")):
+                raise
+            raise ParameterError(
+                f"scheduling variable {self.name!r} cannot be evaluated on an array of states ({text}): it looks "
+                "written with Python's math module or float(); tsfuzzy evaluates it on arrays x of shape (..., n) "
+                "and on intervals, so write it with numpy on x[..., k] (np.sin, np.cos, np.exp, np.tanh, ...)"
+            ) from None
+
     def enclose(self, region: dict, state_names: Sequence[str], *, tightness: float = 0.01,
                 samples: int = 201) -> ThetaBounds:
         """The range of theta over the box ``region``, with the method and why it holds.
@@ -200,7 +222,8 @@ class SchedulingVariable:
         reason = ""
         if self.method in ("auto", "interval"):
             try:
-                e = _enclose(self.func, region, state_names, self.depends_on, tightness=tightness, samples=samples)
+                e = _enclose(self.values, region, state_names, self.depends_on, tightness=tightness,
+                             samples=samples)
             except NotEnclosableError as exc:
                 if self.method == "interval" or (self.bounds is None and self.lipschitz is None):
                     raise NotEnclosableError(
@@ -216,7 +239,7 @@ class SchedulingVariable:
                     how += f" (the {100 * e.tightness:g} % target was not reached within the box budget)"
                 return ThetaBounds(e.lo, e.hi, "interval", True, how, e.sampled_lo, e.sampled_hi, e.overestimate,
                                    e.subdivisions, e.seconds)
-        vals, spacing = _sampled(self.func, region, self.depends_on, state_names, samples)
+        vals, spacing = _sampled(self.values, region, self.depends_on, state_names, samples)
         finite = vals[np.isfinite(vals)]
         slo, shi = (float(np.min(finite)), float(np.max(finite))) if finite.size else (np.nan, np.nan)
         why = f"the interval enclosure failed ({reason}); " if reason else ""
@@ -315,7 +338,7 @@ class QuasiLPV:
     def theta(self, x) -> np.ndarray:
         """Scheduling variables at x: shape (..., p)."""
         x = np.asarray(x, dtype=float)
-        return np.stack([s.func(x) for s in self.scheduling], axis=-1) if self.scheduling else x[..., :0]
+        return np.stack([s.values(x) for s in self.scheduling], axis=-1) if self.scheduling else x[..., :0]
 
     def matrices(self, theta) -> tuple[np.ndarray, np.ndarray]:
         """(A(theta), B(theta)) for theta of shape (..., p)."""

@@ -11,7 +11,8 @@ import numpy as np
 
 from .._display import eig_text, section_html, table_html, unit_of, verdict_html
 from .._stability import is_stable_eigenvalue
-from .._validation import check_finite_array, check_integer, check_matrix, check_names, check_real
+from .._validation import (check_finite_array, check_integer, check_matrix, check_names, check_real,
+                           renamed_keywords)
 from ..exceptions import ArgumentTypeError, ImmutableError, ParameterError, ShapeError, TsfuzzyError
 from .lpv import check_region
 from .memberships import MembershipCheck, check_memberships, check_rule_structure
@@ -40,7 +41,7 @@ class Rule:
     label: str = ""
     state_names: tuple[str, ...] = ()
     input_names: tuple[str, ...] = ()
-    sampling_time: float | None = None  # a rule of a discrete-time model: x(k+1) = A x(k) + B u(k)
+    dt: float | None = None  # a rule of a discrete-time model: x(k+1) = A x(k) + B u(k)
 
     @classmethod
     def from_statespace(cls, sys: Any, label: str = "") -> "Rule":
@@ -127,18 +128,19 @@ class TSModel:
     origin : ModelOrigin or None
         The builder, and whether a certificate of the model covers the plant or the TS model only
         (set by the builders; None for rules given directly).
-    sampling_time : float or None
+    dt : float or None
         None: a continuous-time model x' = sum_j h_j (A_j x + B_j u). T > 0 (seconds): a
         discrete-time model x(k+1) = sum_j h_j(x(k)) (A_j x(k) + B_j u(k)) sampled at period T
         (:func:`~tsfuzzy.discretize` builds one); continuous-only entries refuse it
         (:meth:`require_continuous`).
     """
 
+    @renamed_keywords(sampling_time="dt")
     def __init__(self, rules: Sequence[Rule], *, state_names=None, input_names=None,
                  memberships: Callable | None = None, kind: str = "matrices", exact: bool = False,
                  region: dict | None = None, pairs=None, max_active: int | None = None,
                  E=None, w_max=None, info: dict | None = None, plant_lpv=None, normalize: bool = False,
-                 origin: ModelOrigin | None = None, sampling_time: float | None = None,
+                 origin: ModelOrigin | None = None, dt: float | None = None,
                  structure_source: str | None = None):
         if isinstance(rules, (str, bytes)) or not hasattr(rules, "__len__") or not rules:
             raise ShapeError(f"a TS model needs a non-empty sequence of rules, got {rules!r}")
@@ -160,7 +162,7 @@ class TSModel:
                                        or [f"x{k + 1}" for k in range(n)], n)
         self.input_names = check_names("input_names", input_names or _names_of(rules, "input_names")
                                        or [f"u{k + 1}" for k in range(m)], m)
-        T = None if sampling_time is None else check_real("sampling_time", sampling_time, minimum=0.0,
+        T = None if dt is None else check_real("dt", dt, minimum=0.0,
                                                           strict_minimum=True)
         self.rules = tuple(Rule(check_matrix(f"A_{j + 1}", r.A, (n, n)), check_matrix(f"B_{j + 1}", r.B, (n, m)),
                                 r.label or f"rule {j + 1}", self.state_names, self.input_names, T)
@@ -207,7 +209,7 @@ class TSModel:
         self.info: Mapping[str, Any] = dict(info or {})
         self.lpv = plant_lpv
         self.origin = origin  # the builder and what a certificate of the model covers (ts/origin.py)
-        self.sampling_time = T  # None: continuous time; T > 0: discrete
+        self.dt = T  # None: continuous time; T > 0: discrete
         self.info = MappingProxyType(self.info)  # read-only, like every other attribute from here on
         self._frozen = True
 
@@ -226,10 +228,11 @@ class TSModel:
 
     # --- construction --------------------------------------------------------------------------
     @classmethod
+    @renamed_keywords(sampling_time="dt")
     def from_matrices(cls, As, Bs=None, memberships: Callable | None = None, *, state_names=None,
                       input_names=None, labels=None, E=None, w_max=None, exact: bool = False,
                       region=None, pairs=None, max_active=None, normalize: bool = False,
-                      sampling_time: float | None = None) -> "TSModel":
+                      dt: float | None = None) -> "TSModel":
         """Rules given directly: as matrices, as (A, B) pairs, or as ``control.StateSpace``.
 
         Parameters
@@ -261,7 +264,7 @@ class TSModel:
         normalize : bool
             Divide the memberships by their sum (otherwise memberships that do
             not sum to 1 are refused).
-        sampling_time : float, optional
+        dt : float, optional
             T > 0 s for discrete-time rules x(k+1) = A_j x(k) + B_j u(k); None (default): continuous time.
 
         Raises
@@ -287,10 +290,10 @@ class TSModel:
         """
         from .statespace import rules_from  # python-control is not imported unless the caller did
 
-        rules = rules_from(As, Bs, labels, sampling_time=sampling_time)
+        rules = rules_from(As, Bs, labels, period=dt)
         return cls(rules, state_names=state_names, input_names=input_names, memberships=memberships,
                    kind="matrices", E=E, w_max=w_max, exact=exact, region=region, pairs=pairs,
-                   max_active=max_active, normalize=normalize, sampling_time=sampling_time)
+                   max_active=max_active, normalize=normalize, dt=dt)
 
     def rule(self, j: int) -> Rule:
         """Rule ``j`` (0-based; negative counts from the end), which knows the model's names.
@@ -381,9 +384,15 @@ class TSModel:
         return np.einsum("...ij,...j->...i", A, x) + np.einsum("...ij,...j->...i", B, np.asarray(u, dtype=float))
 
     @property
+    def sampling_time(self):
+        """Renamed: the sampling period is :attr:`dt` (python-control's name)."""
+        raise AttributeError("TSModel.sampling_time is TSModel.dt now: the sampling period (None for a "
+                             "continuous-time model), named as in python-control")
+
+    @property
     def is_discrete(self) -> bool:
-        """True for a discrete-time model (``sampling_time`` set)."""
-        return self.sampling_time is not None
+        """True for a discrete-time model (``dt`` set)."""
+        return self.dt is not None
 
     def require_continuous(self, entry: str, instead: str = "") -> None:
         """Refuse a discrete-time model in a continuous-time-only ``entry``.
@@ -391,12 +400,12 @@ class TSModel:
         Raises
         ------
         ParameterError
-            When ``sampling_time`` is set; the message names ``entry`` and what to call ``instead``.
+            When ``dt`` is set; the message names ``entry`` and what to call ``instead``.
         """
-        if self.sampling_time is not None:
+        if self.dt is not None:
             raise ParameterError(
-                f"{entry} is for continuous-time TS models, but this model is discrete-time (sampling_time="
-                f"{self.sampling_time:g} s): its LMIs would certify the wrong dynamics"
+                f"{entry} is for continuous-time TS models, but this model is discrete-time (dt="
+                f"{self.dt:g} s): its LMIs would certify the wrong dynamics"
                 + (f"; {instead}" if instead else "; build the continuous-time model instead"))
 
     # --- diagnosis -----------------------------------------------------------------------------
@@ -406,12 +415,12 @@ class TSModel:
         A mode counts as not stabilizable when its eigenvalue has real part
         >= -1e-9 * ||A|| (a mode on the imaginary axis, like the LuGre servo's
         lambda = 0 along x - z at zero velocity, is not stabilizable). For a
-        discrete-time model (``sampling_time`` set) the test is |lambda| < 1 - 1e-9.
+        discrete-time model (``dt`` set) the test is |lambda| < 1 - 1e-9.
         """
         out = []
         for j, r in enumerate(self.rules):
             modes = pbh_uncontrollable(r.A, r.B, self.state_names)
-            if self.sampling_time is None:
+            if self.dt is None:
                 stab = all(is_stable_eigenvalue(m.eigenvalue, r.A) for m in modes)
             else:
                 stab = all(abs(m.eigenvalue) < 1.0 - 1e-9 for m in modes)
@@ -422,7 +431,7 @@ class TSModel:
     def __repr__(self):
         return (f"TSModel(kind={self.kind!r}, rules={self.n_rules}, states={self.state_names}, "
                 f"exact={self.exact}, region={self.region}"
-                + ("" if self.sampling_time is None else f", sampling_time={self.sampling_time:g}") + ")")
+                + ("" if self.dt is None else f", dt={self.dt:g}") + ")")
 
     def _repr_html_(self) -> str:
         why = self.info.get("exactness")
@@ -444,8 +453,8 @@ class TSModel:
                 ("states", ", ".join(f"{k} [{unit_of(k)}]" if unit_of(k) else k for k in self.state_names)),
                 ("inputs", ", ".join(self.input_names)), ("exact", exact), ("region", region),
                 ("memberships", members),
-                ("time", "continuous" if self.sampling_time is None else
-                 f"discrete, sampling time {self.sampling_time:g} s")]
+                ("time", "continuous" if self.dt is None else
+                 f"discrete, sampling time {self.dt:g} s")]
         if self.E is not None:
             rows.append(("disturbance bound |w| <=", ", ".join(f"{w:g}" for w in np.asarray(self.w_max))))
         rules = [(r.label, eig_text(r.A)) for r in self.rules]

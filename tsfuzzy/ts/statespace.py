@@ -54,11 +54,11 @@ def _refuse_system(obj: Any, where: str) -> ArgumentTypeError:
         "realization python-control chooses")
 
 
-def statespace_parts(ss: Any, where: str, sampling_time: float | None = None
+def statespace_parts(ss: Any, where: str, period: float | None = None
                      ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], tuple[str, ...], str]:
     """(A, B, state names, input names, name) of a ``control.StateSpace`` in the model's time domain.
 
-    ``sampling_time`` None: the system must be continuous-time (``dt = 0``);
+    ``period`` (the model's dt) None: the system must be continuous-time (``dt = 0``);
     T > 0: discrete-time with ``dt = T`` (e.g. from ``control.c2d``). A
     system with an unspecified time base (``dt = None`` or ``True``) is
     refused, since its A could mean either.
@@ -75,13 +75,13 @@ def statespace_parts(ss: Any, where: str, sampling_time: float | None = None
     """
     dt = ss.dt
     unspecified = dt is None or isinstance(dt, bool)
-    if sampling_time is None and (unspecified or dt != 0):
+    if period is None and (unspecified or dt != 0):
         raise ParameterError(f"{where} has dt = {dt!r}, but the model is continuous-time: give a system with dt = 0, "
-                             "or build a discrete-time model with sampling_time=dt from systems with that dt")
-    if sampling_time is not None and (unspecified or dt == 0 or abs(float(dt) - sampling_time) >
-                                      1e-12 * sampling_time):
-        raise ParameterError(f"{where} has dt = {dt!r}, but the model is discrete-time with sampling_time = "
-                             f"{sampling_time!r} s: give systems sampled at that period (control.c2d)")
+                             "or build a discrete-time model with dt= set to the systems' dt")
+    if period is not None and (unspecified or dt == 0 or abs(float(dt) - period) >
+                                      1e-12 * period):
+        raise ParameterError(f"{where} has dt = {dt!r}, but the model is discrete-time with dt = "
+                             f"{period!r} s: give systems sampled at that period (control.c2d)")
     A = check_finite_array(f"{where}.A", ss.A)
     B = check_finite_array(f"{where}.B", ss.B)
 
@@ -130,14 +130,14 @@ def _entries(value: Any, name: str) -> list:
                                 f"control.StateSpace), got {type(value).__name__}") from None
 
 
-def _with_own_b(entries: list, sampling_time: float | None = None
+def _with_own_b(entries: list, period: float | None = None
                 ) -> list[tuple[Any, Any, tuple[str, ...], tuple[str, ...], str]]:
     """(A, B, states, inputs, name) of each entry of ``As`` when ``Bs`` is not given."""
     parts = []
     for j, item in enumerate(entries):
         where = f"As[{j}]"
         if is_statespace(item):
-            parts.append(statespace_parts(item, where, sampling_time))
+            parts.append(statespace_parts(item, where, period))
         elif _is_other_system(item):
             raise _refuse_system(item, where)
         elif _is_pair(item):
@@ -151,7 +151,7 @@ def _with_own_b(entries: list, sampling_time: float | None = None
     return parts
 
 
-def rules_from(As: Any, Bs: Any = None, labels: Any = None, sampling_time: float | None = None) -> list[Rule]:
+def rules_from(As: Any, Bs: Any = None, labels: Any = None, period: float | None = None) -> list[Rule]:
     """The rules of :meth:`tsfuzzy.TSModel.from_matrices` (see there for what ``As`` and ``Bs`` may hold)."""
     from .model import Rule
 
@@ -162,7 +162,7 @@ def rules_from(As: Any, Bs: Any = None, labels: Any = None, sampling_time: float
     if not entries:
         raise ShapeError("a TS model needs at least one rule: As is empty")
     if Bs is None:
-        parts = _with_own_b(entries, sampling_time)
+        parts = _with_own_b(entries, period)
     else:
         for j, item in enumerate(entries):
             if is_statespace(item) or _is_pair(item) or _is_other_system(item):
@@ -193,7 +193,7 @@ def rule_to_statespace(rule: Rule) -> Any:
     n, m = rule.B.shape
     states = list(rule.state_names or [f"x{k + 1}" for k in range(n)])
     inputs = list(rule.input_names or [f"u{k + 1}" for k in range(m)])
-    return control.ss(rule.A, rule.B, np.eye(n), np.zeros((n, m)), rule.sampling_time or 0, states=states,
+    return control.ss(rule.A, rule.B, np.eye(n), np.zeros((n, m)), rule.dt or 0, states=states,
                       inputs=inputs, outputs=states, name=rule.label or None)
 
 
@@ -209,4 +209,4 @@ def as_ts_model(value: Any) -> Any:
 
     dt = value.dt
     T = float(dt) if dt is not None and not isinstance(dt, bool) and dt > 0 else None  # a discrete system, dt = T
-    return TSModel(rules_from([value], sampling_time=T), info={"source": "control.StateSpace"}, sampling_time=T)
+    return TSModel(rules_from([value], period=T), info={"source": "control.StateSpace"}, dt=T)
