@@ -43,18 +43,25 @@ def test_design_runs_end_to_end(name, code, tmp_path, capsys):
         _check_runs_against_the_certificate(doc)
 
 
+def _floor3(x):
+    """Three significant digits rounded down (what the set reaches is never overstated), written by hand."""
+    from decimal import ROUND_FLOOR, Decimal
+
+    d = Decimal(float(x))
+    return f"{float(d.quantize(Decimal(1).scaleb(d.adjusted() - 2), rounding=ROUND_FLOOR)):#.3g}".rstrip(".")
+
+
 def _set_clause(doc, units):
     """The verdict line's "certified set" clause, recomputed from the JSON: max |x_i| on x^T P x <= c is
-    sqrt(c (P^-1)_ii) (Lagrange), against the half-width of the model's region."""
-    from tsfuzzy._markdown import quantity
-
+    sqrt(c (P^-1)_ii) (Lagrange), against the half-width of the model's region; extents and shares rounded
+    down, the region's half-width to nearest."""
     c = doc["region_of_attraction"]["level"]
     Q = np.linalg.inv(np.array(doc["P"]))
     parts = []
     for i, name in enumerate(doc["state_names"]):
         e, half = np.sqrt(c * Q[i, i]), max(abs(v) for v in doc["region"][name])
-        parts.append(f"|{name}| <= {quantity(e, units[name])} ({quantity(100 * e / half, '%')} of the model's "
-                     f"{quantity(half, units[name])})")
+        u = units[name]
+        parts.append(f"|{name}| <= {_floor3(e)} {u} ({_floor3(100 * e / half)} % of the model's {half:#.3g} {u})")
     return "certified set: " + ", ".join(parts)
 
 

@@ -144,17 +144,24 @@ def units_for(names: Iterable[str], state_names: Sequence[str] = (),
     return {n: unit_for(n, state_names, units) for n in names}
 
 
-def quantity(value: float, unit: str, digits: int = 3) -> str:
+def quantity(value: float, unit: str, digits: int = 3, rounding: str = "nearest") -> str:
     """A value with its unit for a reader, metres below 0.1 in millimetres (0.0025 m -> "2.50 mm").
+
+    ``rounding``: "nearest", or "up" for an upper bound (a tube, "<= 2.50 mm" stays true) and "down" for
+    what a certificate covers (a set's extent, a setpoint rate: never more than certified).
 
     Examples
     --------
     >>> quantity(0.0025, "m"), quantity(0.045, "m/s"), quantity(100.0, "V"), quantity(0.3, "")
     ('2.50 mm', '45.0 mm/s', '100 V', '0.300')
+    >>> quantity(0.00249449, "m", rounding="up"), quantity(0.00249951, "m", rounding="down")
+    ('2.50 mm', '2.49 mm')
     """
     x = float(value)
     if unit in ("m", "m/s") and 0 < abs(x) < 0.1:
         x, unit = x * 1e3, "mm" + unit[1:]
+    if rounding != "nearest" and np.isfinite(x) and x != 0.0:
+        x = float(_rounded(x, digits, rounding == "up"))
     text = f"{x:#.{digits}g}".rstrip(".")
     return f"{text} {unit}" if unit else text
 

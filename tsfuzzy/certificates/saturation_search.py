@@ -200,6 +200,8 @@ def _centered(prob, out, center, fstar, alpha, obj_kind, tolerance, recheck, lar
     keep = None
     for delta in DELTAS:
         cap = fstar + (np.log1p(delta) if obj_kind == "logdet" else delta * max(abs(fstar), 1e-300))
+        if not np.isfinite(cap):  # no finite optimum to relax (cvxpy >= 1.5 refuses an infinite parameter)
+            continue
         center["params"]["alpha"].value = float(alpha)
         center["params"]["cap"].value = float(cap)
         o = solve(center["problem"], prob["solver"])

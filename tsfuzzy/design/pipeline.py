@@ -150,8 +150,9 @@ class DesignResult:
         parts = []
         for k, e, half in certified_set(self.ts.region, self.certificate):
             u = unit_for(k, names)
-            parts.append(f"|{k}| <= {quantity(e, u)}" + (
-                f" ({quantity(100 * e / half, '%')} of the model's {quantity(half, u)})" if half else ""))
+            share = (f" ({quantity(100 * e / half, '%', rounding='down')} of the model's {quantity(half, u)})"
+                     if half else "")
+            parts.append(f"|{k}| <= {quantity(e, u, rounding='down')}{share}")  # rounded down: never more
         return "; certified set: " + ", ".join(parts) if parts else ""
 
 

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from .._markdown import fmt_down, fmt_up
 from ..exceptions import DesignFileError, SimulationError
 from ..models.friction_bounds import SetpointRamp
 from ..parallel import sweep
@@ -143,11 +144,11 @@ def claim_of(spec, plant, ts, cert) -> Claim:
         text = (f"V(e(t)) <= 1 + (V(e0) - 1) exp(-{alpha:.4g} t), e = ({', '.join(ts.state_names)}) about {where}, "
                 "for runs with |sigma0 z0| <= Fs")
         if level is not None:
-            text += f" and V(e0) <= {level:.6g} (the region of attraction)"
+            text += f" and V(e0) <= {fmt_down(level)} (the region of attraction)"  # rounded down: no larger set
         if sat is not None:
             text += (f", the actuator clipping at {_limit_text(sat)} (the saturated loop is what is certified)")
         if out is not None and k_out is not None:
-            text += f"; from V(e0) <= 1 (e.g. at rest) |{name} - r(t)| <= {out:.4g} at all times (the tube)"
+            text += f"; from V(e0) <= 1 (e.g. at rest) |{name} - r(t)| <= {fmt_up(out)} at all times (the tube)"
         return Claim("ellipsoid", P, alpha, level, idx, ib, out, text, sat, k_out)
     if not ts.exact or (ts.origin is not None and not ts.origin.covers_plant):
         return Claim("model only", P, idx=idx, text="the certificate holds for the TS model only, not for the plant: "

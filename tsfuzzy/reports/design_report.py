@@ -21,7 +21,7 @@ import numpy as np
 
 from ..certificates.markdown import certificate_markdown
 from .figures import active_time, legends, memberships_figure, phase_figure, png, response_figure, run_style
-from .._markdown import fmt, fmt_down, fmt_value, named, round_long_numbers, table, units_for
+from .._markdown import fmt, fmt_down, fmt_up, fmt_value, named, round_long_numbers, table, units_for
 from .report import idle_sentence, model_markdown, write_files
 from .summary import command_line_markdown, summary_markdown
 
@@ -65,7 +65,7 @@ def _servo_figure(result: Any, runs: list, units: dict[str, str]) -> Any:
 
     uname = result.plant.input_names[0]
     fig = Figure(figsize=(11.0, 7.5), layout="constrained")
-    ax = fig.subplots(3, 2, sharex="col", sharey="row", width_ratios=(1.0, 1.4))
+    ax: Any = fig.subplots(3, 2, sharex="col", sharey="row", width_ratios=(1.0, 1.4))  # a (3, 2) array
     labels = [_run_label(k, row, sim) for k, (row, sim) in enumerate(zip(
         [r for r, s in zip(result.validation, result.runs) if s is not None], runs))]
     b = (result.certificate.bounds or {}).get("outputs", {}).get("x")
@@ -194,7 +194,7 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
     if cert.bounds and cert.bounds.get("outputs"):
         name, b = next(iter(cert.bounds["outputs"].items()))  # an invariant ellipsoid's bound
         what = f"tube |{name} - r(t)|" if spec.model.setpoint_rate is not None else f"final bound |{name} - r|"
-        L.append(f"- certified {what} <= {fmt(b)} m")
+        L.append(f"- certified {what} <= {fmt_up(b)} m")
     if result.final is not None:
         L.append(f"- with the setpoint at rest (rate 0, same gain): {round_long_numbers(result.final['status'])}")
     return L + [""]

@@ -39,8 +39,9 @@ def _input_limit(result: Any, units: dict[str, str]) -> str:
 def _set_text(result: Any, units: dict[str, str]) -> str:
     parts = []
     for k, e, half in certified_set(result.ts.region, result.certificate):
-        share = f" ({quantity(100 * e / half, '%')} of the model's {quantity(half, units.get(k, ''))})" if half else ""
-        parts.append(f"${abs_tex(k)} \\le$ {quantity(e, units.get(k, ''))}{share}")
+        share = (f" ({quantity(100 * e / half, '%', rounding='down')} of the model's "
+                 f"{quantity(half, units.get(k, ''))})" if half else "")
+        parts.append(f"${abs_tex(k)} \\le$ {quantity(e, units.get(k, ''), rounding='down')}{share}")
     return ", ".join(parts)
 
 
@@ -53,9 +54,10 @@ def _guarantee(result: Any, units: dict[str, str]) -> str:
         unit = units.get(name, "")
         rate = spec.model.setpoint_rate
         if rate is not None:
-            return (f"tube $|{name} - r(t)| \\le$ {quantity(bound, unit)} for setpoints moving at "
-                    f"$\\le$ {quantity(rate, unit + '/s' if unit else '')}" + _input_limit(result, units))
-        return f"final bound $|{name} - r| \\le$ {quantity(bound, unit)}" + _input_limit(result, units)
+            return (f"tube $|{name} - r(t)| \\le$ {quantity(bound, unit, rounding='up')} for setpoints moving at "
+                    f"$\\le$ {quantity(rate, unit + '/s' if unit else '', rounding='down')}"
+                    + _input_limit(result, units))
+        return f"final bound $|{name} - r| \\le$ {quantity(bound, unit, rounding='up')}" + _input_limit(result, units)
     if "l2_gain" in b:
         return f"L2 gain $\\lVert z\\rVert_2 \\le {fmt(b['l2_gain'])}\\,\\lVert w\\rVert_2$ from $x(0) = 0$"
     if "cost" in b:
