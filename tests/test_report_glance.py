@@ -78,6 +78,17 @@ def test_a_certified_but_useless_design_says_so(vdp):
     # the report's summary says it first, in plain words, with what to do
     top = report[: report.index("## What was designed")]
     assert "Certified set (the starts it covers)" in top and "sliver" in top and top.count("*What to do:*") >= 2
+    # its math as LaTeX for the page (MathML there), the terminal's plain text left to the verdict line
+    assert "$\\lVert K\\rVert$ = " in top and "||K||" not in top and "||K||" in line
+
+
+def test_plain_text_math_becomes_mathml_on_the_page():
+    """||K||, x^T P x, |lambda| of the library's sentences: the norm bars U+2016, the transpose U+22A4 (by hand)."""
+    from tsfuzzy._markdown import render_html, tex_fragments
+
+    html = render_html(tex_fragments("||K|| = 2 and x^T P x <= 1 and e^T P_final e, |lambda| = 3, |x1| <= 4"))
+    assert html.count("<math") == 4 and html.count("&#x02016;") == 2 and html.count("&#x022A4;") == 2
+    assert "|x1| ≤ 4" in html  # an absolute value of a state stays text
 
 
 def test_an_empty_certified_set_is_not_certified(vdp):

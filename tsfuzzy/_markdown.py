@@ -31,7 +31,8 @@ import numpy as np
 from ._display import unit_of
 
 __all__ = ["fmt", "fmt_value", "cell", "table", "matrix_table", "round_long_numbers", "named", "unit_for",
-           "units_for", "render_html", "html_document", "latex_mathml", "quantity", "DIGITS", "MAX_DIGITS"]
+           "units_for", "render_html", "html_document", "latex_mathml", "quantity", "tex_fragments", "DIGITS",
+           "MAX_DIGITS"]
 
 #: Significant digits of a number written for a reader.
 DIGITS = 4
@@ -164,6 +165,34 @@ def quantity(value: float, unit: str, digits: int = 3, rounding: str = "nearest"
         x = float(_rounded(x, digits, rounding == "up"))
     text = f"{x:#.{digits}g}".rstrip(".")
     return f"{text} {unit}" if unit else text
+
+
+#: the plain-text math of the library's sentences (caveats, scopes) and its LaTeX, for a report's page
+_TEX = [
+    (re.compile(r"\|\|([A-Za-z]\w*)\|\|"), r"$\\lVert \1\\rVert$"),              # ||K||, ||B_i||
+    (re.compile(r"\|lambda\|"), r"$|\\lambda|$"),                                   # |lambda|
+    (re.compile(r"\b([xe])\^T P_(\w+) \1\b"), r"$\1^\\top P_{\\mathrm{\2}} \1$"),  # e^T P_final e
+    (re.compile(r"\b([xe])\^T P \1\b"), r"$\1^\\top P \1$"),                        # x^T P x
+    (re.compile(r"e\^\(-2 alpha t\)"), r"$e^{-2\\alpha t}$"),                       # e^(-2 alpha t)
+    (re.compile(r"e\^\(-alpha t\)"), r"$e^{-\\alpha t}$"),                          # e^(-alpha t)
+    (re.compile(r" <= "), " ≤ "), (re.compile(r" >= "), " ≥ "),
+]
+
+
+def tex_fragments(text: str) -> str:
+    """A sentence's plain-text math as inline LaTeX (``$...$``, MathML on the page), for a report's reader.
+
+    The sentences themselves (a certificate's reasons and scope, the verdict line) stay plain text: they are
+    read on a terminal and in certificate.json. Only known fragments are written as math.
+
+    Examples
+    --------
+    >>> print(tex_fragments("||K|| = 1.2e+04 and x^T P x <= 1, |lambda| = 5"))
+    $\\lVert K\\rVert$ = 1.2e+04 and $x^\\top P x$ ≤ 1, $|\\lambda|$ = 5
+    """
+    for pattern, tex in _TEX:
+        text = pattern.sub(tex, text)
+    return text
 
 
 def named(name: str, unit: str) -> str:

@@ -21,7 +21,8 @@ import numpy as np
 
 from ..certificates.markdown import certificate_markdown
 from .figures import active_time, legends, memberships_figure, phase_figure, png, response_figure, run_style
-from .._markdown import fmt, fmt_down, fmt_up, fmt_value, named, round_long_numbers, table, units_for
+from .._markdown import (fmt, fmt_down, fmt_up, fmt_value, named, round_long_numbers, table, tex_fragments,
+                         units_for)
 from .report import idle_sentence, model_markdown, write_files
 from .summary import command_line_markdown, summary_markdown
 
@@ -368,7 +369,8 @@ def _markdown(result: Any, figures: dict[str, bytes], units: dict[str, str]) -> 
     L = [f"# Design report: {spec.name}", ""] + summary_markdown(result, units)
     if idle:
         L += [idle, ""]
-    L += [round_long_numbers(spec.description), "", f"Scope of the certificate: {round_long_numbers(cert.scope)}"
+    scope = tex_fragments(round_long_numbers(cert.scope))
+    L += [round_long_numbers(spec.description), "", f"Scope of the certificate: {scope}"
           + (" (the rate bound |dh_k/dt| <= phi_k assumed, sampled)" if cert.verified and cert.conditional else ""),
           ""]
     L += _designed(result, units)

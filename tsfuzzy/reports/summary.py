@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .._markdown import fmt, quantity, round_long_numbers, table
+from .._markdown import fmt, quantity, round_long_numbers, table, tex_fragments
 from ..certificates.caveats import advice, certified_set, set_is_empty
 from ..certificates.markdown import abs_tex
 
@@ -106,7 +106,8 @@ def summary_markdown(result: Any, units: dict[str, str]) -> list[str]:
         L += ["**Caveats** (the certificate is true, but read these before building it):", ""]
         for n in notes:
             todo = advice(n)
-            L.append(f"- {round_long_numbers(n)}." + (f" *What to do:* {todo}." if todo else ""))
+            L.append(f"- {tex_fragments(round_long_numbers(n))}." + (f" *What to do:* {tex_fragments(todo)}."
+                                                                     if todo else ""))
         L.append("")
     return L
 
