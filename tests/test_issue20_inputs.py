@@ -213,7 +213,7 @@ def test_discretize_with_an_overflowing_period_says_the_period_is_too_long():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no overflow warning either: the refusal says it
         for T in (720.0, 1e6):
-            with pytest.raises(tsf.ParameterError, match=r"is too long for rule 'rule 1': exp\(A T\) overflows"):
+            with pytest.raises(tsf.ParameterError, match=r"is too long for rule 'rule 1': exp\(A dt\) overflows"):
                 tsf.discretize(ts, T)
 
 

@@ -68,6 +68,11 @@ class RecheckRow:
     def passed(self) -> bool:
         return bool(self.margin >= self.threshold)
 
+    @classmethod
+    def check(cls, label: str, ok: bool) -> "RecheckRow":
+        """A yes/no condition (a record that must agree, a structure that must hold): margin 0 passes, -1 fails."""
+        return cls(label, 0.0 if ok else -1.0, 0.0)
+
 
 @dataclass(frozen=True)
 class FileRecheck:

@@ -63,6 +63,12 @@ def _scaling(cert: Certificate, n: int, m: int) -> Scaling:
     return Scaling(d, s, str(sc.get("method", "identity")))
 
 
+def _check(label: str, ok: bool):
+    from .certificate_file import RecheckRow
+
+    return RecheckRow.check(label, ok)
+
+
 def _row(label: str, margin: float, threshold: float):
     from .certificate_file import RecheckRow
 
@@ -101,7 +107,7 @@ def cost_file_rows(cert: Certificate, data) -> list:
     _, _, rows = recheck_cost(prob, sc, data.P, data.K, slacks, cert.tolerance)
     out = [_row(str(label), mg, cert.tolerance) for label, mg in rows]
     same_x0 = (x0 is None and ev_x0 is None) or (x0 is not None and ev_x0 is not None and np.array_equal(x0, ev_x0))
-    out.append(_row("the cost's x0 is the evidence's x0", 0.0 if same_x0 else -1.0, 0.0))
+    out.append(_check("the cost's x0 is the evidence's x0", same_x0))
     w = np.linalg.eigvalsh((Q + Q.T) / 2)
     out.append(_row("cost weight Q >= 0 (as cost= accepts it)", float(w.min()) + 1e-12 * float(np.abs(w).max()), 0.0))
     stated = float(b["bound"])
@@ -122,11 +128,11 @@ def _sampling_rows(cert: Certificate, T: float, sigma: float) -> list:
         out.append(_row(f"decay rate {alpha:.6g} 1/s = -ln(sigma) / T = {implied:.6g} (sigma = {sigma:.6g}, "
                         f"T = {T:g} s)", _RATE_SLACK - rel, 0.0))
     said = f"sampling time T = {T:g} s" in cert.scope
-    out.append(_row(f"the scope states the sampling time T = {T:g} s", 0.0 if said else -1.0, 0.0))
+    out.append(_check(f"the scope states the sampling time T = {T:g} s", said))
     record = ((cert.model or {}).get("info") or {}).get("discretized")
     if isinstance(record, dict) and "sampling_time" in record:
         given = float(record["sampling_time"])
-        out.append(_row(f"the model record's sampling time {given:g} s is T", 0.0 if given == T else -1.0, 0.0))
+        out.append(_check(f"the model record's sampling time {given:g} s is T", given == T))
     return out
 
 

@@ -50,19 +50,17 @@ def _claims(cert: Certificate) -> list[str]:
 def unproved_claims(cert: Certificate, family: str) -> list:
     """A failing row per claim the family's re-check does not prove (a tampered or foreign field)."""
     proved = _PROVED.get(family, frozenset())
-    rows = [RecheckRow(f"the file claims {name.replace(':', ' ')}, which a {family!r} certificate does not "
-                       "prove (nothing re-checks it)", -1.0, 0.0) for name in _claims(cert) if name not in proved]
+    false = [f"the file claims {name.replace(':', ' ')}, which a {family!r} certificate does not prove (nothing "
+             "re-checks it)" for name in _claims(cert) if name not in proved]
     if cert.kind not in ("quadratic-stability", "invariant-ellipsoid"):  # every family's V is x^T P x
-        rows.append(RecheckRow(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs "
-                               "certify a quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')",
-                               -1.0, 0.0))
+        false.append(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs certify a "
+                     "quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')")
     if cert.status == "conditionally certified":
-        rows.append(RecheckRow(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional "
-                               "(only a fuzzy-lyapunov certificate rests on a sampled assumption)", -1.0, 0.0))
+        false.append(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional (only a "
+                     "fuzzy-lyapunov certificate rests on a sampled assumption)")
     if cert.kind == "invariant-ellipsoid" and cert.decay_rate is not None:
-        rows.append(RecheckRow("the file claims a decay rate for an invariant-ellipsoid certificate "
-                               "(its rate is bounds/alpha)", -1.0, 0.0))
-    return rows
+        false.append("the file claims a decay rate for an invariant-ellipsoid certificate (its rate is bounds/alpha)")
+    return [RecheckRow.check(label, False) for label in false]
 
 
 def structure_rows(cert: Certificate, data: Any) -> list:
@@ -74,32 +72,29 @@ def structure_rows(cert: Certificate, data: Any) -> list:
     r = data.A.shape[0]
     pairs = {tuple(sorted((int(i), int(j)))) for i, j in ev.pairs}
     ok = all(0 <= i < j < r for i, j in pairs) and 1 <= ev.max_active <= r and not (pairs and ev.max_active < 2)
-    rows = [RecheckRow(f"rule structure: pairs {sorted(pairs)} of {r} rules with max_active {ev.max_active}",
-                       0.0 if ok else -1.0, 0.0)]
+    rows = [RecheckRow.check(f"rule structure: pairs {sorted(pairs)} of {r} rules with max_active {ev.max_active}",
+                             ok)]
     model = cert.model or {}
-    rows.append(RecheckRow(f"the model record's {model.get('rules')} rules and states {model.get('states')} are "
-                           f"the evidence's {r} rules and states {list(cert.state_names)}",
-                           0.0 if model.get("rules") == r and list(model.get("states", [])) == list(cert.state_names)
-                           else -1.0, 0.0))
+    rows.append(RecheckRow.check(f"the model record's {model.get('rules')} rules and states {model.get('states')} "
+                                 f"are the evidence's {r} rules and states {list(cert.state_names)}",
+                                 model.get("rules") == r and list(model.get("states", [])) == list(cert.state_names)))
     dist = model.get("disturbance")
     if isinstance(dist, dict) and data.w_max is not None:
         same = np.array_equal(np.asarray(dist["w_max"], dtype=float).ravel(), np.asarray(data.w_max).ravel())
-        rows.append(RecheckRow("the model record's w_max is the evidence's", 0.0 if same else -1.0, 0.0))
+        rows.append(RecheckRow.check("the model record's w_max is the evidence's", same))
     if model.get("pairs") is not None or "max_active" in model:
         same = model.get("max_active") == ev.max_active and (
             model.get("pairs") is None or {tuple(sorted(p)) for p in model["pairs"]} == pairs)
-        rows.append(RecheckRow("rule structure: evidence and model record agree", 0.0 if same else -1.0, 0.0))
+        rows.append(RecheckRow.check("rule structure: evidence and model record agree", same))
     for name, (lo, hi) in (cert.region or {}).items():
-        rows.append(RecheckRow(f"region {name} in [{lo:g}, {hi:g}] contains the equilibrium 0",
-                               0.0 if lo < 0 < hi else -1.0, 0.0))
+        rows.append(RecheckRow.check(f"region {name} in [{lo:g}, {hi:g}] contains the equilibrium 0", lo < 0 < hi))
     if ev.lmis == "saturated" and cert.region:
         names = list(cert.state_names)
         box = {int(k): float(b) for k, b in ev.box}
         for name, (lo, hi) in cert.region.items():
             k = names.index(name) if name in names else -1
             held = k in box and box[k] <= min(-lo, hi) * (1 + 1e-12)
-            rows.append(RecheckRow(f"the ellipsoid's box holds the region's {name} bound", 0.0 if held else -1.0,
-                                   0.0))
+            rows.append(RecheckRow.check(f"the ellipsoid's box holds the region's {name} bound", held))
     return rows
 
 
@@ -130,8 +125,8 @@ def stated_margin_rows(cert: Certificate, rows: list) -> tuple[list, list]:
                     if lab in recomputed and recomputed[lab].threshold == cert.tolerance] or [
                 float(m) for _, m in cert.conditions]
             smallest = min(lmis)
-            out.append(RecheckRow(f"verified_margin {cert.verified_margin:.6g} is the smallest stated LMI margin "
-                                  f"{smallest:.6g}", 0.0 if float(cert.verified_margin) == smallest else -1.0, 0.0))
+            out.append(RecheckRow.check(f"verified_margin {cert.verified_margin:.6g} is the smallest stated LMI "
+                                        f"margin {smallest:.6g}", float(cert.verified_margin) == smallest))
         if cert.verified:  # a verified file's own smallest margin passes its own pass mark
             out.append(RecheckRow(f"verified_margin {cert.verified_margin:.6g} >= the file's tolerance "
                                   f"{cert.tolerance:g}", float(cert.verified_margin) - float(cert.tolerance), 0.0))

@@ -52,6 +52,7 @@ from .certificate_file import FileRecheck, RecheckRow, agreement_row, finish, re
 __all__ = ["FIELD_ROLES", "recheck_report_fields", "final_status"]
 
 _P, _E, _C, _R = "premise", "evidence", "claim", "record"
+_row = RecheckRow.check  # a yes/no row
 
 #: role of every field of a certificate file, and what it is (see the module notes)
 FIELD_ROLES: dict[str, tuple[str, str]] = {
@@ -110,10 +111,6 @@ def _tube_reach(P: np.ndarray, P_final: np.ndarray) -> float:
     """The largest V_final = e^T P_final e on {e^T P e <= 1}: lambda_max(L^T P_final L), L L^T = P^-1."""
     L = np.linalg.cholesky(np.linalg.inv(P))
     return float(np.linalg.eigvalsh(L.T @ P_final @ L).max())
-
-
-def _row(label: str, ok: bool) -> RecheckRow:
-    return RecheckRow(label, 0.0 if ok else -1.0, 0.0)
 
 
 def _nested(prefix: str, doc: dict) -> tuple[list, list, Certificate, FileRecheck | None]:

@@ -198,10 +198,10 @@ def _centered(prob, out, center, fstar, alpha, obj_kind, tolerance, recheck, lar
     """The most interior point with f <= f* relaxed by each of DELTAS, re-checked; the first clear pass, or the
     first pass at all (a dict for ``out``), or None."""
     keep = None
+    if not np.isfinite(fstar):  # no finite optimum to relax (cvxpy 1.5 refuses an infinite parameter)
+        return None
     for delta in DELTAS:
         cap = fstar + (np.log1p(delta) if obj_kind == "logdet" else delta * max(abs(fstar), 1e-300))
-        if not np.isfinite(cap):  # no finite optimum to relax (cvxpy >= 1.5 refuses an infinite parameter)
-            continue
         center["params"]["alpha"].value = float(alpha)
         center["params"]["cap"].value = float(cap)
         o = solve(center["problem"], prob["solver"])

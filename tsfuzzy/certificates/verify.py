@@ -37,7 +37,6 @@ def rounding_error(magnitude, size: int | None = None) -> np.ndarray:
     return 32 * (n + 10) * _EPS * M
 
 
-
 def definiteness_margin(N, congruence=None, error=None) -> float:
     """How surely N (its symmetric part) is positive definite; > 0 proves it.
 

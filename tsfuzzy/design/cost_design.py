@@ -22,7 +22,7 @@ from ..exceptions import SimulationError
 from ..gains.lqr import rulewise_lqr
 from ..simulation.simulate import simulate
 from ..ts.model import TSModel
-from .spec import DesignSpec, check_x0_in_region
+from .spec import DesignSpec
 
 __all__ = ["cost_weights", "simulated_cost", "cost_comparison"]
 
@@ -30,13 +30,11 @@ __all__ = ["cost_weights", "simulated_cost", "cost_comparison"]
 def cost_weights(spec: DesignSpec, ts: TSModel) -> tuple[np.ndarray, np.ndarray]:
     """(Q, R) of ``[gains]``: a list is a diagonal, a list of lists the matrix (sizes checked by the library).
 
-    The design's cost is read here, before its synthesis: ``gains.x0`` is checked against the model's region
-    first (:func:`~tsfuzzy.design.spec.check_x0_in_region`), so that an x0 the model does not cover is refused
-    by name before any solve.
+    ``gains.x0`` was checked against the model's region before any solve, for every method that uses it
+    (:func:`~tsfuzzy.design.spec.check_x0_in_region`, from the pipeline's length checks).
     """
     from ..exceptions import DesignFileError
 
-    check_x0_in_region(spec, ts)
     out = []
     for name, values, n in (("Q", spec.gains.Q, ts.n_states), ("R", spec.gains.R, ts.n_inputs)):
         a = np.asarray(values, dtype=float)

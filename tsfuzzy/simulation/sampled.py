@@ -16,24 +16,22 @@ from ..exceptions import ParameterError
 from .checks import positive_number
 from .methods import integrate
 
-__all__ = ["check_sample_time", "integrate_sampled"]
+__all__ = ["check_period", "check_sampled_controller", "integrate_sampled"]
 
 
-def check_sample_time(sample_time, ctrl) -> float:
-    """The sampling period in s; refused for a controller with its own states (it needs its own discretization).
+def check_period(dt) -> float:
+    """simulate's sampling period ``dt`` in s, or ParameterError: not a positive finite number."""
+    return positive_number("dt", dt, what="a positive finite sampling period in s")
 
-    Raises
-    ------
-    ParameterError
-        ``dt`` (simulate's sampling period) not a positive finite number, or a dynamic controller.
-    """
-    T = positive_number("dt", sample_time, what="a positive finite sampling period in s")
+
+def check_sampled_controller(T: float, ctrl) -> None:
+    """A digital law at period ``T`` is static state feedback: a controller with its own states is refused
+    (it needs a discretization of its own)."""
     if ctrl.n_states:
         raise ParameterError(
-            f"dt={sample_time!r} (a digital law) applies to static state feedback (PDC, StateFeedback, Feedback); this "
+            f"dt={T!r} (a digital law) applies to static state feedback (PDC, StateFeedback, Feedback); this "
             f"controller has {ctrl.n_states} states of its own ({', '.join(ctrl.state_names)}), whose digital "
             "form (a discretization of its own) tsfuzzy does not choose for you")
-    return T
 
 
 def _output_times(t_final: float, T: float, n_points: int) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ from .checks import check_times, check_u_max
 from .batch import batch_integrator
 from .methods import METHODS, integrate
 from .reference import as_reference
-from .sampled import check_sample_time, integrate_sampled
+from .sampled import check_period, check_sampled_controller, integrate_sampled
 from .result import Simulation
 
 if TYPE_CHECKING:  # for the annotations only: no new imports at run time
@@ -176,11 +176,10 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         raise ParameterError(f"method='rk4' needs its step as step=; dt={dt!r} is the sampling period of a digital "
                              "controller (python-control's name; before tsfuzzy 0.2 dt was the rk4 step): give "
                              "step= for the integrator, and dt= only for a law held between samples")
-    sample_time = dt
-    t_final, dt, n_points = check_times(t_final, method, step, n_points, max_steps, rtol)
-    if (sample_time is not None and isinstance(sample_time, (int, float)) and not isinstance(sample_time, bool)
-            and sample_time > t_final):
-        raise ParameterError(f"dt={sample_time!r} s is longer than t_final={t_final:g} s: the law would be "
+    period = None if dt is None else check_period(dt)  # the digital law's; ``step`` is the integrator's
+    t_final, step, n_points = check_times(t_final, method, step, n_points, max_steps, rtol)
+    if period is not None and period > t_final:
+        raise ParameterError(f"dt={dt!r} s is longer than t_final={t_final:g} s: the law would be "
                              "evaluated once, at t = 0, and held for the whole run; give dt <= t_final")
     limit = check_u_max(u_max, plant.n_inputs, plant.input_names)
     ref = as_reference(reference)
@@ -189,14 +188,15 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     elif not isinstance(controller, Controller):
         controller = Feedback(controller)
     designed_T = getattr(controller, "dt", None)  # a digital PDC's period (None: a continuous law)
-    if designed_T is not None and sample_time is None:
+    if designed_T is not None and period is None:
         raise ParameterError(f"this controller was designed on a discrete-time model (dt={designed_T:g} s): "
                              f"run it as a digital controller with dt={designed_T:g}")
-    if (designed_T is not None and isinstance(sample_time, (int, float)) and not isinstance(sample_time, bool)
-            and abs(float(sample_time) - designed_T) > 1e-12 * designed_T):
-        raise ParameterError(f"dt={sample_time!r} is not the period the controller was designed for "
+    if designed_T is not None and period is not None and abs(period - designed_T) > 1e-12 * designed_T:
+        raise ParameterError(f"dt={dt!r} is not the period the controller was designed for "
                              f"(dt={designed_T:g} s): a digital PDC is certified at its own period only")
     ctrl = controller.bind(plant)
+    if period is not None:
+        check_sampled_controller(period, ctrl)
     n, nc = plant.n_states, ctrl.n_states
 
     x0 = plant.equilibrium(0.0) if x0 is None else plant.check_state(x0)
@@ -227,7 +227,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     scalar_rhs = _float_rhs(plant, ctrl, ref, n, limit) if (fast and single and method in ("lsoda", "rk4")) else None
     # a batch on the compiled per-member kernel when it applies (batch.py), else the generic path
     compiled = (batch_integrator(plant, ctrl, ref, limit, N)
-                if method == "lsoda" and not single and sample_time is None else None)
+                if method == "lsoda" and not single and period is None else None)
 
     if atol is None:
         scale = np.asarray(getattr(plant, "state_scale", np.ones(n)), dtype=float)
@@ -236,14 +236,14 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
     t_grid = np.linspace(0.0, t_final, n_points)
     u_held = None
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        if sample_time is None:
-            t, Y, failure = (integrate(method, rhs, y0, t_grid, dt=dt, rtol=rtol, atol=atol, max_steps=max_steps,
+        if period is None:
+            t, Y, failure = (integrate(method, rhs, y0, t_grid, dt=step, rtol=rtol, atol=atol, max_steps=max_steps,
                                        max_abs=max_abs, scalar_rhs=scalar_rhs) if compiled is None else
                              compiled(y0, t_grid, rtol=rtol, atol=atol, max_steps=max_steps, max_abs=max_abs))
         else:  # a sampled law held between samples (sampled.py)
-            t, Y, u_held, failure = integrate_sampled(method, plant, ctrl, ref, limit, y0, t_final,
-                                                      check_sample_time(sample_time, ctrl), n_points, dt=dt,
-                                                      rtol=rtol, atol=atol, max_steps=max_steps, max_abs=max_abs)
+            t, Y, u_held, failure = integrate_sampled(method, plant, ctrl, ref, limit, y0, t_final, period, n_points,
+                                                      dt=step, rtol=rtol, atol=atol, max_steps=max_steps,
+                                                      max_abs=max_abs)
     _check_divergence(t, Y, names, max_abs, failure)
 
     x, xc = Y[..., :n], Y[..., n:]

@@ -56,7 +56,7 @@ def _finite(pair: tuple[np.ndarray, np.ndarray], T: float, label: str) -> tuple[
     """``pair`` when every entry is finite; else ParameterError: the period overflows the matrix exponential."""
     if all(np.all(np.isfinite(M)) for M in pair):
         return pair
-    raise ParameterError(f"T={T!r} s is too long for rule {label!r}: exp(A T) overflows (its entries exceed the "
+    raise ParameterError(f"dt={T!r} s is too long for rule {label!r}: exp(A dt) overflows (its entries exceed the "
                          f"largest float, {np.finfo(float).max:.3g}), since an unstable or fast mode grows by "
                          "exp(lambda T) over one period; give a sampling period shorter than the model's time "
                          "constants")

@@ -162,8 +162,7 @@ class TSModel:
                                        or [f"x{k + 1}" for k in range(n)], n)
         self.input_names = check_names("input_names", input_names or _names_of(rules, "input_names")
                                        or [f"u{k + 1}" for k in range(m)], m)
-        T = None if dt is None else check_real("dt", dt, minimum=0.0,
-                                                          strict_minimum=True)
+        T = None if dt is None else check_real("dt", dt, minimum=0.0, strict_minimum=True)
         self.rules = tuple(Rule(check_matrix(f"A_{j + 1}", r.A, (n, n)), check_matrix(f"B_{j + 1}", r.B, (n, m)),
                                 r.label or f"rule {j + 1}", self.state_names, self.input_names, T)
                            for j, r in enumerate(rules))
