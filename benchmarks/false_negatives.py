@@ -25,7 +25,7 @@ them is a false negative, listed with its reasons.
 Measured (``python benchmarks/false_negatives.py``: seed 0, systems drawn
 until 200 are robustly feasible, 280 drawn; ``--verbose`` prints each):
 
-* before the centering steps of tsfuzzy/certificates/search.py (the first
+* before the centering steps of tsfuzzy/certificates/families/pdc/search.py (the first
   200 draws, 145 robustly feasible): 137 certified, 8 false negatives (5.5%:
   7 "numerically marginal", re-check margins 1e-10 to 8.6e-10 or negative,
   1 "solver inaccurate"); with them, 144 certified, 1 false negative;
@@ -35,7 +35,7 @@ until 200 are robustly feasible, 280 drawn; ``--verbose`` prints each):
   re-check margin 2.5e-10) and system 213 (2 rules, 2 states, t = 1.6,
   normalized 2.1e-5, re-check margin -8.9e-14);
 * with the re-check's congruence by P^-1 (the synthesis coordinates,
-  tsfuzzy/certificates/congruence.py, tried after the centering steps):
+  tsfuzzy/certificates/core/congruence.py, tried after the centering steps):
   200 of 200 certified, 0 false negatives, median 0.03 s per synthesis;
   ``--seed 1``: 280 drawn, 200 of 200 certified, 0 false negatives, median
   0.02 s.

@@ -69,7 +69,7 @@ def main(quick=False):
     print(f"{'r':>3s} {'n':>3s} {'certify s':>10s} {'Clarabel s':>10s} {'ratio':>6s} {'naive s':>9s} "
           f"{'synthesize s':>12s} {'direct s':>10s} {'Clarabel s':>10s} {'ratio':>6s} {'dir syn s':>10s} "
           f"{'ratio':>6s} {'cvxpy':>6s} {'direct':>6s}")
-    import tsfuzzy.certificates.formulation as formulation
+    import tsfuzzy.certificates.families.pdc.formulation as formulation
 
     own = []
     cvx_solve, dir_solve = formulation.solve, formulation.solve_direct

@@ -19,7 +19,7 @@ actuator limit (``robust_certification(..., saturation=, setpoint_rate=,
 velocity_bound=)``); ``--robust-n`` makes the grid smaller. ``--compile-once N`` prints only the
 cost of one saturated robust point, its LMIs built per point (as
 :func:`tsfuzzy.certify` does) against compiled once per process (as
-``robust_certification`` does, :mod:`tsfuzzy.certificates.saturation_compiled`),
+``robust_certification`` does, :mod:`tsfuzzy.certificates.families.saturated.compiled`),
 both on each of N x N points in turn, and whether the verdicts agree.
 """
 
@@ -86,7 +86,7 @@ def compile_once_table(servo, K, n: int) -> None:
     is certified both ways one after the other (so both see the same load on the
     machine), and verdict, bound and margin are compared.
     """
-    from tsfuzzy.certificates.saturation_compiled import compiled_builds
+    from tsfuzzy.certificates.families.saturated.compiled import compiled_builds
 
     options = dict(output="x", saturation=100.0, explain=False)
     before = after = 0.0

@@ -209,7 +209,7 @@ def test_feasibility_map_with_decay_rate_matches_certify():
 
 def test_rounding_bounds_can_only_withhold_a_verdict():
     """A margin that the possible rounding could erase proves nothing; Weyl's bound applied by hand."""
-    from tsfuzzy.certificates.verify import definiteness_margin
+    from tsfuzzy.certificates.core.verify import definiteness_margin
 
     N = np.diag([1e-10, 1.0])
     assert definiteness_margin(N) == pytest.approx(1.0)

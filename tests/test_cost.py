@@ -1,4 +1,4 @@
-"""Guaranteed-cost PDC (tsfuzzy/certificates/cost.py) against numbers from elsewhere.
+"""Guaranteed-cost PDC (tsfuzzy/certificates/families/cost/cost.py) against numbers from elsewhere.
 
 * One rule: the guaranteed-cost LMIs are exactly the Riccati inequality, so
   the smallest certified bound is the LQR cost x0^T P_are x0 (trace(P_are),
@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_are
 
 import tsfuzzy as tsf
-from tsfuzzy.certificates.cost import certify_cost, synthesize_cost
+from tsfuzzy.certificates.families.cost.cost import certify_cost, synthesize_cost
 from tsfuzzy.exceptions import ArgumentTypeError, ParameterError, ShapeError
 
 A_LTI = np.array([[0.0, 1.0], [2.0, -0.5]])  # unstable (eigenvalues 1.19, -1.69)
@@ -227,7 +227,7 @@ def test_x0_whose_bound_is_no_float_is_refused_by_name(lti, x0):
 def test_a_failed_first_solve_still_gives_a_tight_bound(lti, monkeypatch):
     """Step 1 (min of the bound) forced to fail in every scaling: the bound comes from centering solves whose cap
     is lowered until infeasible, within a few % of the LQR cost x0^T P_are x0 (before: the free point, 8e4 x)."""
-    from tsfuzzy.certificates import cost_build
+    from tsfuzzy.certificates.families.cost import build as cost_build
     from tsfuzzy.lmi.solvers import SolveOutcome
 
     real = cost_build.solve

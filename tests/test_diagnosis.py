@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy.certificates.diagnosis import MAX_SOLVES, explanations
+from tsfuzzy.certificates.families.pdc.diagnosis import MAX_SOLVES, explanations
 from tsfuzzy.exceptions import ParameterError
 
 
@@ -183,7 +183,7 @@ def test_certify_of_a_saturated_loop_names_the_decay_rate():
 
 
 def test_a_failing_re_solve_leaves_the_failed_certificate_intact(monkeypatch):
-    import tsfuzzy.certificates.diagnosis as diagnosis
+    import tsfuzzy.certificates.families.pdc.diagnosis as diagnosis
 
     class Broken:
         def __init__(self, *args, **kwargs):

@@ -81,7 +81,7 @@ def test_discretize_refuses_what_it_cannot_do():
 def test_continuous_only_paths_refuse_a_discrete_model():
     d = _two_rules()
     K = np.array([[[5.0, 2.0]], [[5.0, 2.0]]])
-    from tsfuzzy.certificates.arguments import check_model
+    from tsfuzzy.certificates.core.arguments import check_model
 
     with pytest.raises(tsf.ParameterError, match="discrete-time"):
         check_model(d)

@@ -82,7 +82,7 @@ def test_every_parameter_is_documented(name):
 def test_public_data_is_documented():
     """``RELAXATIONS`` and ``CERTIFICATE_SCHEMA`` carry a ``#:`` comment where they are defined."""
     homes = {"RELAXATIONS": ROOT / "tsfuzzy/lmi/relaxations.py",
-             "CERTIFICATE_SCHEMA": ROOT / "tsfuzzy/certificates/certificate_schema.py"}
+             "CERTIFICATE_SCHEMA": ROOT / "tsfuzzy/certificates/core/certificate_schema.py"}
     data = [n for n in PUBLIC if not callable(getattr(tsfuzzy, n))]
     assert sorted(data) == sorted(homes), f"public data names changed: {data}; say where each is documented"
     for name, path in homes.items():

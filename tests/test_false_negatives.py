@@ -25,7 +25,7 @@ THRESHOLD = 0.05
 
 # The issue's reproducer, reconstructed: a random 2-rule, 3-state system (one common B) whose independent
 # margin is about 0.49 (normalized by X's bound and ||A||: 1.4e-5). Before the centering steps of
-# tsfuzzy/certificates/search.py, synthesize said "numerically marginal": its own t = 5.1e-5, gains of 1e3-1e4
+# tsfuzzy/certificates/families/pdc/search.py, synthesize said "numerically marginal": its own t = 5.1e-5, gains of 1e3-1e4
 # and a re-check margin of 5.6e-10 < 1e-9.
 REPRO_A = [[[-0.43160498204884945, 0.013362733014741668, -1.0497829487120873],
             [1.0500635086430354, 0.18774363709058622, 2.543844606125312],
@@ -125,7 +125,7 @@ def test_no_false_negative_on_a_sample(seed):
 
 
 # The two false negatives of ``python benchmarks/false_negatives.py`` (seed 0, 200 robustly feasible systems)
-# before the re-check's congruence by P^-1 (tsfuzzy/certificates/congruence.py): systems 119 and 213 of the
+# before the re-check's congruence by P^-1 (tsfuzzy/certificates/core/congruence.py): systems 119 and 213 of the
 # draw, both polytopes (one common gain), both "numerically marginal" (re-check margins 2.5e-10 and -8.9e-14).
 SYSTEM_119 = (  # 4 rules, 2 states; independent margin 12.98 (normalized 4.5e-4)
     [[[1.273372427954415, 0.08307997431829839], [1.773611521557061, 1.1411478463251725]],
@@ -175,8 +175,8 @@ def test_congruence_by_p_inverse_proves_a_graded_condition():
     C = [[2, 1], [1, 2]], equilibrated [[1, .5], [.5, 1]]: smallest eigenvalue 0.5. In N's own coordinates
     (its diagonal, or any diagonal congruence) the margin is ~1e-12: the diagonal re-check cannot prove it.
     """
-    from tsfuzzy.certificates.congruence import synthesis_congruence_margins
-    from tsfuzzy.certificates.verify import definiteness_margin
+    from tsfuzzy.certificates.core.congruence import synthesis_congruence_margins
+    from tsfuzzy.certificates.core.verify import definiteness_margin
 
     P = _rotated([1.0, 1e6], 0.5)
     N = -P @ np.array([[2.0, 1.0], [1.0, 2.0]]) @ P
@@ -196,7 +196,7 @@ def test_congruence_by_p_inverse_rejects_what_is_not_definite():
     C2 = [[1, 1.01], [1.01, 1]] is its own equilibration: margin -0.01 by hand, less the rounding bound. With N = -I, P = I and an
     entrywise error bound E = 0.6 (all entries), F = 2 E (+ eps terms), ||F||_F = 2.4: margin 1 - 2.4 = -1.4.
     """
-    from tsfuzzy.certificates.congruence import synthesis_congruence_margins
+    from tsfuzzy.certificates.core.congruence import synthesis_congruence_margins
 
     P = _rotated([1.0, 1e6], 0.5)
     N = -P @ np.array([[1.0, 1.01], [1.01, 1.0]]) @ P

@@ -412,7 +412,7 @@ def test_memberships_switching_between_the_sample_rays_are_not_certified(alpha, 
 
 def test_a_rate_that_is_exactly_zero_where_h_jumps_is_reported():
     """h_1 = 1 exactly on one sample ray of Omega_c and 0 elsewhere: every rate estimate is 0 but h varies."""
-    from tsfuzzy.certificates.fuzzy_lyapunov_region import RAYS, _directions
+    from tsfuzzy.certificates.families.fuzzy_lyapunov.region import RAYS, _directions
 
     u = _directions(2, RAYS)[0][5]
     angle = np.arctan2(u[1], u[0])

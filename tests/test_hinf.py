@@ -1,4 +1,4 @@
-"""L2-gain (H-infinity) certificates (tsfuzzy/certificates/hinf.py) against numbers computed elsewhere.
+"""L2-gain (H-infinity) certificates (tsfuzzy/certificates/families/hinf/hinf.py) against numbers computed elsewhere.
 
 The expected numbers come from (a) hand calculations for scalar loops, (b) the
 H-infinity norm of an LTI closed loop computed here by bisection on the

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tsfuzzy.certificates.caveats import set_is_empty
+from tsfuzzy.certificates.core.caveats import set_is_empty
 from tsfuzzy.cli.main import main
 
 HERE = Path(__file__).resolve().parent

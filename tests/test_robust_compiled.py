@@ -1,6 +1,6 @@
 """The robust map's saturated LMIs compiled once per process, and the shipped 20 x 20 robust design file.
 
-The compiled problems (tsfuzzy/certificates/saturation_compiled.py) pose the
+The compiled problems (tsfuzzy/certificates/families/saturated/compiled.py) pose the
 LMIs of saturation_build.build with the model's numbers as parameters; they
 are compared with the problems built per point (a second formulation of the
 same LMIs), and what they certify is checked by hand here: the output bound
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import tsfuzzy as tsf
-from tsfuzzy.certificates import saturation as sat
-from tsfuzzy.certificates.saturation_build import build
-from tsfuzzy.certificates.saturation_compiled import compiled_builds
+from tsfuzzy.certificates.families.saturated import saturation as sat
+from tsfuzzy.certificates.families.saturated.build import build
+from tsfuzzy.certificates.families.saturated.compiled import compiled_builds
 from tsfuzzy.design import load_design, run_design
 from tsfuzzy.exceptions import DesignFileError
 

@@ -32,8 +32,8 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_are
 
 import tsfuzzy as tsf
-from tsfuzzy.certificates.caveats import caveats
-from tsfuzzy.certificates.saturation import certify_saturated, synthesize_saturated
+from tsfuzzy.certificates.core.caveats import caveats
+from tsfuzzy.certificates.families.saturated.saturation import certify_saturated, synthesize_saturated
 from tsfuzzy.exceptions import ParameterError
 from tsfuzzy.models.friction_bounds import SetpointRamp
 

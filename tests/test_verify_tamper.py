@@ -203,7 +203,7 @@ def test_not_claims_are_what_field_roles_says():
         for name in root:
             if name in FIELD_ROLES and role in ("record", "premise", "evidence"):
                 assert FIELD_ROLES[name][0] == role, (pat, FIELD_ROLES[name])
-    from tsfuzzy.certificates.certificate_schema import CERTIFICATE_FIELDS, REPORT_FIELDS
+    from tsfuzzy.certificates.core.certificate_schema import CERTIFICATE_FIELDS, REPORT_FIELDS
 
     assert set(FIELD_ROLES) == set(CERTIFICATE_FIELDS) | set(REPORT_FIELDS)
 

@@ -42,7 +42,7 @@ API_GROUPS: dict[str, tuple[str, ...]] = {
 }
 
 #: data (not callables): where their ``#:`` documentation lives
-_DATA_HOME = {"RELAXATIONS": "tsfuzzy.lmi.relaxations", "CERTIFICATE_SCHEMA": "tsfuzzy.certificates.certificate_schema",
+_DATA_HOME = {"RELAXATIONS": "tsfuzzy.lmi.relaxations", "CERTIFICATE_SCHEMA": "tsfuzzy.certificates.core.certificate_schema",
               "__version__": "tsfuzzy._version"}
 
 

@@ -3,13 +3,13 @@
 :func:`recheck_file` reads a ``certificate.json`` (validated against
 :data:`~tsfuzzy.CERTIFICATE_SCHEMA`), checks that its arrays fit together,
 and rebuilds each condition from the file's data: the LMIs of
-:mod:`~tsfuzzy.certificates.formulation` (PDC stability, decay rate,
-invariant ellipsoid), of :mod:`~tsfuzzy.certificates.saturation` (the
+:mod:`~tsfuzzy.certificates.families.pdc.formulation` (PDC stability, decay rate,
+invariant ellipsoid), of :mod:`~tsfuzzy.certificates.families.saturated.saturation` (the
 saturated loop), or of the L2-gain, guaranteed-cost and discrete-time
-families (:func:`~tsfuzzy.certificates.hinf.file_rows`,
+families (:func:`~tsfuzzy.certificates.families.hinf.hinf.file_rows`,
 :mod:`~tsfuzzy.certificates.family_files`), with the definiteness test of
-:mod:`~tsfuzzy.certificates.verify` (every row with its rounding bound,
-:func:`~tsfuzzy.certificates.verify.rounding_error`); then every number the
+:mod:`~tsfuzzy.certificates.core.verify` (every row with its rounding bound,
+:func:`~tsfuzzy.certificates.core.verify.rounding_error`); then every number the
 certificate states is recomputed from P and the gains: a stated bound (input,
 output, the ellipsoid's, the gain bound) may be looser than the recomputed
 one, never tighter; a level (region of attraction, linear region) may be
@@ -38,10 +38,10 @@ import numpy as np
 from ..exceptions import CertificateFileError, TsfuzzyError
 from ..lmi.relaxations import get_relaxation
 from ..lmi.scaling import Scaling
-from .certificate import Certificate
-from .common import start_level
-from .formulation import Setup, recheck
-from .saturation import SaturatedSolution, output_bound_condition, recheck_saturated
+from .core.certificate import Certificate
+from .core.common import start_level
+from .families.pdc.formulation import Setup, recheck
+from .families.saturated.saturation import SaturatedSolution, output_bound_condition, recheck_saturated
 
 __all__ = ["RecheckRow", "FileRecheck", "recheck_file", "recheck_certificate", "agreement_row"]
 
@@ -159,8 +159,8 @@ def recheck_file(path: str | Path) -> FileRecheck:
     >>> recheck_file(tsf.certify(ts, np.zeros((2, 1, 2))).to_json()).passed
     True
     """
-    from .certificate import _load
-    from .certificate_schema import CERTIFICATE_FIELDS, validate_certificate_document
+    from .core.certificate import _load
+    from .core.certificate_schema import CERTIFICATE_FIELDS, validate_certificate_document
     from .report_fields import recheck_report_fields
 
     doc = _load(path)
@@ -190,7 +190,7 @@ def recheck_certificate(cert: Certificate) -> FileRecheck:
     with np.errstate(all="ignore"):  # overflow in a tampered file shows as a failing margin, not a warning
         if ev.lmis in ("hinf", "cost", "discrete"):
             from .family_files import cost_file_rows, discrete_file_rows  # cost.py, discrete.py
-            from .hinf import file_rows  # the L2-gain LMIs (hinf.py)
+            from .families.hinf.hinf import file_rows  # the L2-gain LMIs (hinf.py)
             rows = list({"hinf": file_rows, "cost": cost_file_rows, "discrete": discrete_file_rows}[ev.lmis](
                 cert, data))
             if rows and rows[0].passed and cert.region_of_attraction is not None:  # row 0: P > 0

@@ -1,6 +1,6 @@
 """The re-check from a certificate file of the guaranteed-cost and discrete-time families.
 
-As :func:`tsfuzzy.certificates.hinf.file_rows` does for the L2 gain, each
+As :func:`tsfuzzy.certificates.families.hinf.hinf.file_rows` does for the L2 gain, each
 function here rebuilds every LMI of its family from the file alone (the
 rules and slacks of its evidence, P, the gains, and the claims of
 ``bounds``) with the same numpy test the library's own re-check uses, and
@@ -27,7 +27,7 @@ import numpy as np
 from ..exceptions import CertificateFileError, TsfuzzyError
 from ..lmi.relaxations import get_relaxation
 from ..lmi.scaling import Scaling
-from .certificate import Certificate
+from .core.certificate import Certificate
 
 __all__ = ["cost_file_rows", "discrete_file_rows"]
 
@@ -78,8 +78,8 @@ def _row(label: str, margin: float, threshold: float):
 # --- guaranteed cost -----------------------------------------------------------------------------------
 def cost_file_rows(cert: Certificate, data) -> list:
     """Every guaranteed-cost LMI and the stated bound, rebuilt from the file (see the module notes)."""
-    from .cost_build import Problem, bound, recheck_cost
-    from .formulation import Setup
+    from .families.cost.build import Problem, bound, recheck_cost
+    from .families.pdc.formulation import Setup
 
     ev, b = cert.evidence, (cert.bounds or {}).get("cost")
     if ev is None or not isinstance(b, dict):
@@ -138,10 +138,10 @@ def _sampling_rows(cert: Certificate, T: float, sigma: float) -> list:
 
 def discrete_file_rows(cert: Certificate, data) -> list:
     """Every discrete-time LMI (and the input bound's), Q >= 0 and the sampling-time claims, from the file."""
-    from .common import start_level
-    from .discrete import DISCRETE_RELAXATIONS
-    from .discrete_recheck import recheck_discrete
-    from .verify import definiteness_margin, rounding_error
+    from .core.common import start_level
+    from .families.discrete.discrete import DISCRETE_RELAXATIONS
+    from .families.discrete.recheck import recheck_discrete
+    from .core.verify import definiteness_margin, rounding_error
 
     ev, rec = cert.evidence, (cert.bounds or {}).get("discrete")
     if ev is None or not isinstance(rec, dict):

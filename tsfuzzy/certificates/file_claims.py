@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .certificate import Certificate
+from .core.certificate import Certificate
 from .certificate_file import RecheckRow
 
 __all__ = ["unproved_claims", "structure_rows", "stated_margin_rows", "MARGIN_SLACK"]

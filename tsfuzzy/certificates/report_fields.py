@@ -1,7 +1,7 @@
 """What each field of a certificate file is to the re-check, and a design run's records re-checked.
 
-Every field of :data:`~tsfuzzy.certificates.certificate_schema.CERTIFICATE_FIELDS`
-and :data:`~tsfuzzy.certificates.certificate_schema.REPORT_FIELDS` has one
+Every field of :data:`~tsfuzzy.certificates.core.certificate_schema.CERTIFICATE_FIELDS`
+and :data:`~tsfuzzy.certificates.core.certificate_schema.REPORT_FIELDS` has one
 role (:data:`FIELD_ROLES`):
 
 ``claim``
@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .certificate import Certificate
+from .core.certificate import Certificate
 from .certificate_file import FileRecheck, RecheckRow, agreement_row, finish, recheck_certificate
 
 __all__ = ["FIELD_ROLES", "recheck_report_fields", "final_status"]

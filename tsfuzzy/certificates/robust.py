@@ -20,8 +20,8 @@ from ..exceptions import ParameterError
 from ..models.friction_bounds import friction_disturbance_model
 from ..parallel import sweep
 from ..plants.servo import Servo
-from .design import certify
-from .saturation_compiled import compiled_builds
+from .entry import certify
+from .families.saturated.compiled import compiled_builds
 
 __all__ = ["RobustMap", "robust_certification", "check_grid_points"]
 
@@ -253,7 +253,7 @@ def robust_certification(servo, gains, grid: Mapping[str, ArrayLike], *, output:
     certificate's search: up to about 200 small SDPs over scalings and rates.
     Their structure is the same at every point, only their numbers change, so
     each worker process compiles those LMIs once, with the numbers as cvxpy
-    parameters (:mod:`tsfuzzy.certificates.saturation_compiled`), and every
+    parameters (:mod:`tsfuzzy.certificates.families.saturated.compiled`), and every
     point only sets its own (measured on the servo's map: 0.6-0.7 times the
     time of building them per point; ``python benchmarks/sweep_speed.py
     --compile-once 3``). The verdicts are those of :func:`tsfuzzy.certify` on

@@ -4,7 +4,7 @@ Each route is (name, applies(entry, args) -> bool, run(entry, fn, args)): the
 first that applies takes the call, in this order: fuzzy Lyapunov function
 (``lyapunov="fuzzy"``, first so that it refuses discrete models itself),
 discrete time, guaranteed cost, L2 gain, saturated loop; none: the PDC LMIs of
-:mod:`tsfuzzy.certificates.design`. ``args`` is the entry's own arguments (its
+:mod:`tsfuzzy.certificates.entry`. ``args`` is the entry's own arguments (its
 ``locals()``), so every route sees every option and refuses, by name, those it
 has no form for.
 """
@@ -24,13 +24,13 @@ _COST_OWN = ("ts", "gains", "cost", "x0", "objective", "relaxation", "degree", "
 
 
 def _discrete(entry: str, fn: Callable, a: dict) -> Any:
-    from .discrete import dispatch  # x(k+1) = sum h_i (A_i x + B_i u): its own LMIs
+    from .families.discrete.discrete import dispatch  # x(k+1) = sum h_i (A_i x + B_i u): its own LMIs
 
     return dispatch(fn, a)
 
 
 def _cost(entry: str, fn: Callable, a: dict) -> Any:
-    from .cost import from_api  # J <= x0^T P x0 (issue 10)
+    from .families.cost.cost import from_api  # J <= x0^T P x0 (issue 10)
 
     others = {k: v for k, v in a.items() if k not in _COST_OWN}
     return from_api(a["ts"], a.get("gains"), cost=a["cost"], x0=a["x0"], objective=a["objective"],
@@ -39,7 +39,7 @@ def _cost(entry: str, fn: Callable, a: dict) -> Any:
 
 
 def _hinf(entry: str, fn: Callable, a: dict) -> Any:
-    from .hinf import certify_hinf, synthesize_hinf  # ||z||_2 <= gamma ||w||_2 (issue 10)
+    from .families.hinf.hinf import certify_hinf, synthesize_hinf  # ||z||_2 <= gamma ||w||_2 (issue 10)
 
     options = {k: v for k, v in a.items() if k not in ("ts", "gains", "cost", "objective")}
     if entry == "certify":
@@ -49,7 +49,7 @@ def _hinf(entry: str, fn: Callable, a: dict) -> Any:
 
 
 def _fuzzy(entry: str, fn: Callable, a: dict) -> Any:
-    from .fuzzy_lyapunov import certify_fuzzy, synthesize_fuzzy  # V = x^T (sum_k h_k P_k) x (issue 10)
+    from .families.fuzzy_lyapunov.fuzzy_lyapunov import certify_fuzzy, synthesize_fuzzy  # V = x^T (sum_k h_k P_k) x (issue 10)
 
     lyap = a.get("lyapunov", "quadratic")
     if not isinstance(lyap, str) or lyap.lower() not in ("quadratic", "fuzzy"):
@@ -64,8 +64,8 @@ def _fuzzy(entry: str, fn: Callable, a: dict) -> Any:
 
 
 def _saturated(entry: str, fn: Callable, a: dict) -> Any:
-    from .design import explained
-    from .saturation import certify_saturated, synthesize_saturated  # |u| <= u_max, ||K|| <= kappa (issue 9)
+    from .entry import explained
+    from .families.saturated.saturation import certify_saturated, synthesize_saturated  # |u| <= u_max, ||K|| <= kappa (issue 9)
 
     explain = a["explain"]
     if not isinstance(explain, (bool, np.bool_)):
@@ -87,7 +87,7 @@ def _saturated(entry: str, fn: Callable, a: dict) -> Any:
 
 
 def _uses_saturation(entry: str, a: dict) -> bool:
-    from .saturation import uses_this_path
+    from .families.saturated.saturation import uses_this_path
 
     return uses_this_path(a["ts"], a["saturation"], a["gain_bound"], a["shape"])
 

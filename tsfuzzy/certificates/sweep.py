@@ -30,9 +30,9 @@ from ..lmi.scaling import balance
 from ..lmi.solvers import solve
 from ..parallel import compiled, forget, sweep
 from ..ts.model import TSModel
-from .arguments import check_arguments, check_model
-from .common import check_gains, setup_for
-from .formulation import build_problem, recheck, user_solution
+from .core.arguments import check_arguments, check_model
+from .core.common import check_gains, setup_for
+from .families.pdc.formulation import build_problem, recheck, user_solution
 
 __all__ = ["FeasibilityMap", "feasibility_map"]
 

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ..certificates.certificate import Certificate
-from ..certificates.common import refusal
-from ..certificates.design import certify, synthesize
+from ..certificates.core.certificate import Certificate
+from ..certificates.core.common import refusal
+from ..certificates.entry import certify, synthesize
 from ..certificates.report_fields import final_status
 from ..controllers.pid import PID
 from ..gains.lqr import rulewise_lqr

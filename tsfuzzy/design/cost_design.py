@@ -16,8 +16,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..certificates.certificate import Certificate
-from ..certificates.design import certify
+from ..certificates.core.certificate import Certificate
+from ..certificates.entry import certify
 from ..exceptions import SimulationError
 from ..gains.lqr import rulewise_lqr
 from ..simulation.simulate import simulate
@@ -136,7 +136,7 @@ def cost_comparison(spec: DesignSpec, plant: Any, ts: TSModel, cert: Certificate
     if np.all(np.isfinite(K_lqr)):
         lqr_cert = certify(ts, K_lqr, **opts)
     else:
-        from ..certificates.design import refusal
+        from ..certificates.entry import refusal
 
         lqr_cert = refusal(ts, ["rule-wise LQR gave no gain for some rule"], g.relaxation, degree=g.degree)
     out: dict[str, Any] = {"x0": x0_list, "Q": Q.tolist(), "R": R.tolist(), "rows": [],

@@ -1,7 +1,7 @@
 """What a fuzzy-Lyapunov certificate claims about a validation run, and the judge of a run against it.
 
 A fuzzy-Lyapunov certificate (``cert.bounds["fuzzy_lyapunov"]``,
-:mod:`tsfuzzy.certificates.fuzzy_lyapunov`) says: assuming |dh_k/dt| <= phi_k
+:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`) says: assuming |dh_k/dt| <= phi_k
 on Omega_c = {x : V(x) <= c}, V(x) = x^T (sum_k h_k(x) P_k) x decreases along
 every trajectory in Omega_c, and every trajectory that starts in the
 ellipsoid {x^T P_hi x <= c} (inside Omega_c) stays in Omega_c and tends to 0.
@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from ..certificates.fuzzy_lyapunov_region import level_extent, lyapunov_values, membership_rates
+from ..certificates.families.fuzzy_lyapunov.region import level_extent, lyapunov_values, membership_rates
 
 __all__ = ["FuzzyClaim", "fuzzy_claim", "judge_fuzzy"]
 
@@ -73,7 +73,7 @@ class FuzzyClaim:
         """|dh_k/dt| (T, r) at the states ``e`` (T, n) along the TS closed loop, or None without gains.
 
         The certificate's own tiny-step estimate
-        (:func:`~tsfuzzy.certificates.fuzzy_lyapunov_region.membership_rates`).
+        (:func:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.membership_rates`).
         """
         if self.gains is None:
             return None

@@ -16,9 +16,9 @@ from typing import Any, Callable
 import numpy as np
 
 from .._markdown import fmt, quantity, unit_for
-from ..certificates.caveats import certified_set, set_is_empty
-from ..certificates.certificate import Certificate
-from ..certificates.design import certify, refusal, synthesize
+from ..certificates.core.caveats import certified_set, set_is_empty
+from ..certificates.core.certificate import Certificate
+from ..certificates.entry import certify, refusal, synthesize
 from ..exceptions import DesignFileError
 from ..gains.lqr import rulewise_lqr
 from ..plants.base import Plant

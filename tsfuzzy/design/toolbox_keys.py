@@ -25,7 +25,7 @@ it refuses, by name, every key these designs would not use:
 * ``lyapunov = "fuzzy"`` with ``membership_rate = phi`` (a number > 0, one
   per rule, or ``"max"``): a fuzzy (membership-dependent) Lyapunov function
   V = x^T (sum_k h_k P_k) x, conditional on |dh_k/dt| <= phi_k
-  (:mod:`tsfuzzy.certificates.fuzzy_lyapunov`). In ``[gains]`` with
+  (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). In ``[gains]`` with
   ``method = "synthesis"`` (relaxation ``"wtg1996"``; no decay rate, bounds,
   x0, saturation or L2 gain: the fuzzy LMIs are not combined with them), or
   in ``[certificate]`` to certify rule-wise LQR gains that way; a synthesis's
@@ -48,7 +48,7 @@ __all__ = ["check_toolbox_keys", "parse_hinf", "parse_lyapunov", "COST_KEYS", "O
 COST_KEYS = ("method", "Q", "R", "x0", "objective", "relaxation", "degree", "scale")
 #: ``gains.objective``: what the guaranteed-cost synthesis minimizes
 OBJECTIVES = ("x0", "trace", "worst")
-#: the relaxations with a discrete-time form (:mod:`tsfuzzy.certificates.discrete`)
+#: the relaxations with a discrete-time form (:mod:`tsfuzzy.certificates.families.discrete.discrete`)
 DISCRETE_RELAXATIONS = ("wtg1996", "tanaka1998")
 #: ``lyapunov``: the Lyapunov functions a design file can ask for
 LYAPUNOV = ("quadratic", "fuzzy")

@@ -5,7 +5,7 @@ with G_ij = A_i - B_i K_j; synthesis: U_ij = A_i X + X A_i^T - B_i M_j -
 M_j^T B_i^T; plus 2 alpha P or 2 alpha X for a decay rate) and returns
 matrices that must all be negative definite, and the slack variables it
 needs. The same code builds the cvxpy constraints and, with numpy arrays, the
-independent re-check (:mod:`tsfuzzy.certificates.verify`). Every listed
+independent re-check (:mod:`tsfuzzy.certificates.core.verify`). Every listed
 matrix is required to be < 0 with the margin (the papers' non-strict pair
 conditions are made strict, a slight strengthening that keeps the
 re-check rigorous).

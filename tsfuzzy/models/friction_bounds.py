@@ -46,7 +46,7 @@ phi w with phi = sigma1 |v| / g(v) in [0, sigma1 vbar / Fc] for |v| <= vbar, so:
 
 exactly, with the full damping sigma1 + sigma2 and one rule. The model is the
 plant on |v| <= vbar (its ``region``), so a certificate of it must keep its
-ellipsoid inside that band (:mod:`tsfuzzy.certificates.saturation` does; the
+ellipsoid inside that band (:mod:`tsfuzzy.certificates.families.saturated.saturation` does; the
 default vbar = 2 Fc / sigma1 is the largest with |w~| <= Fs).
 """
 

@@ -5,7 +5,7 @@ grid certified, the worst point), ``robustness.png`` and ``robust.json``
 (the whole map).
 
 Built from the pieces every report shares (:mod:`tsfuzzy.reports.report`,
-:mod:`tsfuzzy.certificates.markdown`, :mod:`tsfuzzy.reports.figures`):
+:mod:`tsfuzzy.certificates.core.markdown`, :mod:`tsfuzzy.reports.figures`):
 the verdicts first, then what was designed, the model's rules and the
 certificate as tables, the validation runs with units, and the figures.
 """
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..certificates.markdown import certificate_markdown
+from ..certificates.core.markdown import certificate_markdown
 from .figures import active_time, legends, memberships_figure, phase_figure, png, response_figure, run_style
 from .._markdown import (fmt, fmt_down, fmt_up, fmt_value, named, round_long_numbers, table, tex_fragments,
                          units_for)
@@ -408,7 +408,7 @@ def design_certificate_json(result: Any) -> str:
                         "output": f["output"], "applies_after_move": f["applies_after_move"],
                         **({"alpha": f["alpha"], "level": f["level"], "reach": f["reach"], "P": f["P"].tolist()}
                            if f.get("P") is not None else {})}
-    from ..certificates.certificate_schema import certificate_document_json  # validated against the schema
+    from ..certificates.core.certificate_schema import certificate_document_json  # validated against the schema
     return certificate_document_json(doc)
 
 

@@ -18,13 +18,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..exceptions import ArgumentTypeError
-from ..certificates.markdown import certificate_markdown, input_names_of, recorded_units
+from ..certificates.core.markdown import certificate_markdown, input_names_of, recorded_units
 from .figures import memberships_figure, phase_figure, png, response_figure
 from .._markdown import fmt, fmt_value, html_document, named, round_long_numbers, table, unit_for, units_for
 
 if TYPE_CHECKING:  # annotations only: reports never import the certificate layer at run time
-    from ..certificates.certificate import Certificate
-    from ..certificates.common import Design
+    from ..certificates.core.certificate import Certificate
+    from ..certificates.core.common import Design
     from ..simulation.result import Simulation
 
 __all__ = ["write_report", "write_files", "model_markdown", "runs_markdown", "idle_sentence", "single_runs",

@@ -12,8 +12,8 @@ from __future__ import annotations
 from typing import Any
 
 from .._markdown import fmt, quantity, round_long_numbers, table, tex_fragments
-from ..certificates.caveats import advice, certified_set, set_is_empty
-from ..certificates.markdown import abs_tex
+from ..certificates.core.caveats import advice, certified_set, set_is_empty
+from ..certificates.core.markdown import abs_tex
 
 __all__ = ["summary_markdown", "command_line_markdown"]
 

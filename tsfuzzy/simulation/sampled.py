@@ -5,7 +5,7 @@ state x(t_k) and its output is held constant until t_{k+1}; between samples
 the continuous plant is integrated with that constant input, period by
 period, with the method the caller chose. This is how a digital PDC runs on
 the real plant, so the run validates the implementation that a
-discrete-time certificate (:mod:`tsfuzzy.certificates.discrete`) is about.
+discrete-time certificate (:mod:`tsfuzzy.certificates.families.discrete.discrete`) is about.
 """
 
 from __future__ import annotations

@@ -71,7 +71,7 @@ def discretize(ts: TSModel, dt: float) -> TSModel:
     the period); the memberships, region, pairs and names are kept, and the
     model's ``dt`` is the sampling period. :func:`tsfuzzy.certify` and
     :func:`tsfuzzy.synthesize` then give discrete-time certificates
-    (:mod:`tsfuzzy.certificates.discrete`).
+    (:mod:`tsfuzzy.certificates.families.discrete.discrete`).
 
     Parameters
     ----------

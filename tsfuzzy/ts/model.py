@@ -177,7 +177,7 @@ class TSModel:
         self.region = region
         self.pairs = tuple(pairs) if pairs is not None else tuple(combinations(range(r), 2))
         # pairs / max_active given by the caller (not derived by a builder): a certificate states them as an
-        # assumption (certificates/common.py); "derived" when the builder proved them (local_model)
+        # assumption (certificates/core/common.py); "derived" when the builder proved them (local_model)
         if structure_source not in (None, "given", "derived"):
             raise ParameterError(f"structure_source must be None, 'given' or 'derived', got {structure_source!r}")
         self.structure_given = (pairs is not None or max_active is not None) and structure_source != "derived"

@@ -1,0 +1,1 @@
+"""The certificate families, one folder each, and their registry."""

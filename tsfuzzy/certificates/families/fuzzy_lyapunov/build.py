@@ -1,0 +1,327 @@
+"""The cvxpy side of :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`: the LMIs in scaled states, and the search.
+
+Scaled coordinates (a congruence, so what is proved does not depend on it):
+x = D x~, u = Su u~; A~ = D^-1 A D, B~ = D^-1 B Su, K~ = Su^-1 K D. The
+analysis variables (P~_k, R~, M~, N~) map back as P_k = D^-1 P~_k D^-1 (the
+same for R, M and N); the synthesis variables (Pt_k, Rt, Y, Z_j) of the
+scaled problem give P~_k = Y^-T Pt_k Y^-1, R~ = Y^-T Rt Y^-1, M~ = -Y^-T,
+N~ = -mu Y^-T, K~_j = Z_j Y^-1, then the same map. Each problem maximizes
+the strictness margin t (every LMI <= -t I, P_k >= t I, P_k + R >= t I),
+with P_k <= I and entrywise bounds on the other variables (the LMIs are
+homogeneous; the bounds are never part of what is proved). The point found
+is re-checked in numpy in the user's coordinates
+(:func:`.fuzzy_lyapunov.recheck_fuzzy`): only that re-check decides.
+
+With Clarabel the problems are compiled directly (:mod:`tsfuzzy.lmi.direct`,
+every constraint a PSD block; the normalization bounds are then spectral,
+||M|| <= VAR_MAX): cvxpy's compile of these block LMIs took 20-100 times the
+solve (about 50 s against 0.4 s for the 8-rule pendulum sector model). Other
+solvers go through cvxpy. Each multiset's sum of Q_kij is formed with its
+constant part (the sum of the G_ij, or of the A_i and B_i) summed first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ....lmi.scaling import balance, candidate_scalings, identity
+from ....lmi.solvers import solve
+from .fuzzy_lyapunov import FuzzySolution, recheck_fuzzy, triples
+
+__all__ = ["search", "max_rate", "MUS", "VAR_MAX"]
+
+#: the Finsler multipliers N = mu M of the synthesis, tried in turn (a line search, Mozelli et al. 2009)
+MUS = tuple(float(v) for v in np.logspace(-3, 1, 9))
+#: the largest entry of M~, N~ (analysis) or Y, Z_j (synthesis) in the scaled problem
+VAR_MAX = 1e4
+
+
+def _sym(M):
+    return (M + M.T) / 2
+
+
+def _scaled(prob: dict, sc) -> tuple:
+    d, s = sc.state, sc.input
+    A = prob["A"] / d[None, :, None] * d[None, None, :]
+    B = prob["B"] / d[None, :, None] * s[None, None, :]
+    K = None if prob["K"] is None else prob["K"] / s[None, :, None] * d[None, None, :]
+    return A, B, K
+
+
+def _groups(prob: dict) -> list:
+    """Per multiset {a, b, c} that fires together (:func:`.fuzzy_lyapunov.triples`): its label, the number
+    of its orderings, how often each rule k is the P index, and the (i, j) of each ordering."""
+    out = []
+    for label, orders in triples(prob["r"], prob["pairs"], prob["max_active"]):
+        count = np.zeros(prob["r"])
+        for k, _, _ in orders:
+            count[k] += 1
+        out.append((label, len(orders), count, [(i, j) for _, i, j in orders]))
+    return out
+
+
+def _psum(P, count):
+    return sum(float(c) * P[k] for k, c in enumerate(count) if c)
+
+
+def _analysis(prob: dict, sc, phi: np.ndarray) -> dict:
+    """max t: every summed Q~ condition <= -t I, P~_k >= t I, P~_k + R~ >= t I.
+
+    The sum of Q_kij over a multiset's orderings is formed with its constant
+    part summed first (sum of G_ij) and phi a constant: cvxpy's compile time
+    grows with the number of atoms (a parametrized or term-by-term build took
+    100x the solve on an 8-rule model).
+    """
+    import cvxpy as cp
+
+    n, r = prob["n"], prob["r"]
+    A, B, K = _scaled(prob, sc)
+    P = [cp.Variable((n, n), symmetric=True, name=f"P{k}") for k in range(r)]
+    R = cp.Variable((n, n), symmetric=True, name="R")
+    M = cp.Variable((n, n), name="M")
+    N = cp.Variable((n, n), name="N")
+    Pphi = cp.Variable((n, n), symmetric=True, name="Pphi")  # one variable: each LMI refers to it, not its sum
+    G = [[A[i] - B[i] @ K[0 if K.shape[0] == 1 else j] for j in range(r)] for i in range(r)]
+    t = cp.Variable(name="t")
+    cons = []
+    for _, c, count, ij in _groups(prob):
+        Gs = sum((G[i][j] for i, j in ij[1:]), G[ij[0][0]][ij[0][1]])  # no int 0 start: a matrix sum
+        MG = M @ Gs
+        off = _psum(P, count) + c * M - Gs.T @ N.T
+        Q = cp.bmat([[c * Pphi - MG - MG.T, off], [off.T, c * (N + N.T)]])
+        cons.append(_sym(Q) << -t * np.eye(2 * n))
+    cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
+    cons += [Pk >> t * np.eye(n) for Pk in P] + [_sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(M) <= VAR_MAX, cp.abs(N) <= VAR_MAX, t <= 1]
+    return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, M=M, N=N, t=t, phi=np.asarray(phi, float),
+                sc=sc, mu=None)
+
+
+def _synthesis(prob: dict, sc, phi: np.ndarray, mu: float) -> dict:
+    """max t over (Pt_k, Rt, Y, Z_j) for fixed phi and mu: the summed blocks of the module notes <= -t I."""
+    import cvxpy as cp
+
+    n, m, r = prob["n"], prob["m"], prob["r"]
+    A, B, _ = _scaled(prob, sc)
+    P = [cp.Variable((n, n), symmetric=True, name=f"Pt{k}") for k in range(r)]
+    R = cp.Variable((n, n), symmetric=True, name="Rt")
+    Y = cp.Variable((n, n), name="Y")
+    Z = [cp.Variable((m, n), name=f"Z{j}") for j in range(1 if prob["common"] else r)]
+    Pphi = cp.Variable((n, n), symmetric=True, name="Pphi")  # one variable: each LMI refers to it, not its sum
+    t = cp.Variable(name="t")
+    cons = []
+    for _, c, count, ij in _groups(prob):
+        Bz = np.zeros((len(Z), n, m))
+        for i, j in ij:
+            Bz[0 if len(Z) == 1 else j] += B[i]
+        GY = sum(A[i] for i, _ in ij) @ Y - sum(Bz[j] @ Z[j] for j in range(len(Z)) if np.any(Bz[j]))
+        off = _psum(P, count) - c * Y + mu * GY.T
+        Q = cp.bmat([[c * Pphi + GY + GY.T, off], [off.T, -c * mu * (Y + Y.T)]])
+        cons.append(_sym(Q) << -t * np.eye(2 * n))
+    cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
+    cons += [Pk >> t * np.eye(n) for Pk in P] + [_sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(Y) <= VAR_MAX, t <= 1]
+    cons += [cp.abs(Zj) <= VAR_MAX for Zj in Z]
+    return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, Y=Y, Z=Z, t=t, phi=np.asarray(phi, float),
+                mu=float(mu), sc=sc)
+
+
+def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
+    """The same problem for Clarabel without cvxpy (:mod:`tsfuzzy.lmi.direct`): every constraint a PSD
+    block, evaluated in batch; the normalization bounds are spectral (||M|| <= VAR_MAX), not entrywise."""
+    from ....lmi.direct import Slot, VarSpec, bmat_any, transpose
+
+    n, m, r = prob["n"], prob["m"], prob["r"]
+    A, B, K = _scaled(prob, sc)
+    synthesis = mu is not None
+    nz = (1 if prob["common"] else r) if synthesis else 0
+    names = ["P%d" % k for k in range(r)] + ["R"]
+    specs = [VarSpec(v, (n, n), True) for v in names]
+    free = ["Y"] if synthesis else ["M", "N"]
+    specs += [VarSpec(v, (n, n)) for v in free] + [VarSpec("Z%d" % j, (m, n)) for j in range(nz)]
+    specs.append(VarSpec("t", ()))
+    groups = _groups(prob)
+    I_n, I2 = np.eye(n), np.eye(2 * n)
+
+    def psd(v):
+        P, R, t = [v["P%d" % k] for k in range(r)], v["R"], v["t"]
+        Pphi = sum(float(phi[k]) * (P[k] + R) for k in range(r))
+        out = []
+        for _, c, count, ij in groups:
+            Ps = sum(float(w) * P[k] for k, w in enumerate(count) if w)
+            if synthesis:
+                Y, Z = v["Y"], [v["Z%d" % j] for j in range(nz)]
+                GY = sum(A[i] for i, _ in ij) @ Y
+                for i, j in ij:
+                    GY = GY - B[i] @ Z[0 if nz == 1 else j]
+                off = Ps - c * Y + mu * transpose(GY)
+                Q = bmat_any([[c * Pphi + GY + transpose(GY), off], [transpose(off), -c * mu * (Y + transpose(Y))]])
+            else:
+                M, N = v["M"], v["N"]
+                Gs = sum(A[i] - B[i] @ K[0 if K.shape[0] == 1 else j] for i, j in ij)
+                MG = M @ Gs
+                off = Ps + c * M - transpose(Gs) @ transpose(N)
+                Q = bmat_any([[c * Pphi - MG - transpose(MG), off], [transpose(off), c * (N + transpose(N))]])
+            out.append(-(Q + transpose(Q)) / 2 - t * I2)
+        out += [Pk - t * I_n for Pk in P] + [Pk + R - t * I_n for Pk in P] + [I_n - Pk for Pk in P]
+        for name in free + ["Z%d" % j for j in range(nz)]:
+            X = v[name]
+            rows, cols = X.shape[-2], X.shape[-1]
+            out.append(bmat_any([[VAR_MAX * np.eye(rows), X], [transpose(X), VAR_MAX * np.eye(cols)]]))
+        out.append(1.0 - t)
+        return out
+
+    slots = {sp.name: Slot() for sp in specs}
+    return dict(direct=(specs, psd, lambda v: -v["t"].reshape(-1)), slots=slots,
+                P=[slots["P%d" % k] for k in range(r)], R=slots["R"], t=slots["t"],
+                Y=slots.get("Y"), Z=[slots["Z%d" % j] for j in range(nz)], M=slots.get("M"), N=slots.get("N"),
+                phi=np.asarray(phi, float), mu=mu, sc=sc)
+
+
+def _solve(prob: dict, built: dict):
+    """Solve a built problem (cvxpy, or the direct backend); the variables' ``value`` are set either way."""
+    if "direct" not in built:
+        return solve(built["problem"], prob["solver"])
+    from ....lmi.direct import solve_direct
+
+    specs, psd, objective = built["direct"]
+    values, outcome = solve_direct(specs, psd, objective)
+    for name, slot in built["slots"].items():
+        slot.value = values[name] if outcome.group in ("solution", "inaccurate") else None
+    return outcome
+
+
+def _user(prob: dict, b: dict) -> FuzzySolution:
+    """The solved point in user coordinates (see the module notes); LinAlgError when Y is singular."""
+    d, s = b["sc"].state, b["sc"].input
+    Di = 1.0 / d
+    back = lambda S: np.asarray(S, dtype=float) * Di[:, None] * Di[None, :]  # noqa: E731
+    phi = np.asarray(b["phi"], dtype=float)
+    if b.get("Y") is not None:
+        Y = np.asarray(b["Y"].value, dtype=float)
+        Yi = np.linalg.inv(Y)
+        mu = float(b["mu"])
+        Pk = [_sym(Yi.T @ np.asarray(P.value, dtype=float) @ Yi) for P in b["P"]]
+        R = _sym(Yi.T @ np.asarray(b["R"].value, dtype=float) @ Yi)
+        M, N = -Yi.T, -mu * Yi.T
+        Kt = np.array([np.asarray(Z.value, dtype=float) @ Yi for Z in b["Z"]])
+        K = Kt * s[None, :, None] * Di[None, None, :]
+    else:
+        mu = None
+        Pk = [_sym(np.asarray(P.value, dtype=float)) for P in b["P"]]
+        R, M, N = _sym(np.asarray(b["R"].value, dtype=float)), b["M"].value, b["N"].value
+        K = prob["K"]
+    return FuzzySolution(P=np.array([_sym(back(P)) for P in Pk]), R=_sym(back(R)), M=back(M), N=back(N),
+                         K=np.asarray(K, dtype=float), phi=phi, mu=mu, t=float(b["t"].value))
+
+
+def _scalings(prob: dict) -> list:
+    """Given gains: the balancing of the closed loops first, then of the rules, then none; synthesis: the
+    candidate scalings of :func:`tsfuzzy.lmi.scaling.candidate_scalings`."""
+    n, m = prob["n"], prob["m"]
+    if not prob["scale"]:
+        return [identity(n, m)]
+    if prob["K"] is None:
+        return list(candidate_scalings(prob["A"], prob["B"]))
+    G = np.array([A - B @ Kj for A, B in zip(prob["A"], prob["B"]) for Kj in prob["K"]])
+    out = [replace(balance(G, prob["B"]), method="closed-loop balance (given gains)")]
+    for sc in (balance(prob["A"], prob["B"]), identity(n, m)):
+        if not any(sc.same_as(o) for o in out):
+            out.append(sc)
+    return out
+
+
+def _attempt(prob: dict, built: dict, tolerance: float, out: dict) -> FuzzySolution | None:
+    """Solve ``built`` as parametrized now; the re-checked point in user coordinates when it passes."""
+    o = _solve(prob, built)
+    out["seconds"] += o.seconds
+    out.update(group=o.group, solver_status=o.solver_status)
+    if o.group not in ("solution", "inaccurate") or built["t"].value is None:
+        out["infeasible"] += o.group == "infeasible"
+        return None
+    out["best_t"] = max(out.get("best_t", -np.inf), float(built["t"].value))
+    if float(built["t"].value) <= 0:
+        return None
+    try:
+        sol = _user(prob, built)
+    except np.linalg.LinAlgError:
+        return None
+    passed, worst, rows = recheck_fuzzy(prob, sol, tolerance, built["sc"].state)
+    out.update(last=sol, worst=worst, rows=rows)
+    if passed:
+        out["found"] = dict(solution=sol, worst=worst, rows=rows, scaling=built["sc"])
+        return sol
+    return None
+
+
+def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
+    """The first re-checked point for the rates ``phi``: per scaling (and, synthesizing, per mu in :data:`MUS`)."""
+    out: dict[str, Any] = {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0,
+                           "infeasible": 0, "solves": 0}
+    synthesis = prob["K"] is None
+    for sc in _scalings(prob):
+        for mu in (MUS if synthesis else (None,)):
+            if prob["solver"] == "CLARABEL":  # compiled directly: cvxpy's compile is 20-100x the solve here
+                built = _direct(prob, sc, phi, mu)
+            else:
+                built = _synthesis(prob, sc, phi, mu) if mu is not None else _analysis(prob, sc, phi)
+            out["solves"] += 1
+            if _attempt(prob, built, tolerance, out) is not None:
+                return out
+    best = out.get("best_t")
+    if out["infeasible"] == out["solves"]:
+        out["why"] = (f"the solver proved the fuzzy Lyapunov LMIs infeasible (solver: {out['solver_status']}) in "
+                      "every scaling" + (" and for every multiplier mu tried" if synthesis else "")
+                      + f", with P_k <= I and |entries| <= {VAR_MAX:g}: no V = x^T (sum_k h_k P_k) x of these "
+                      "conditions exists for these rate bounds within those bounds")
+    elif best is not None and best <= 0:
+        out["why"] = (f"the largest strictness margin the solver found is t = {best:.3g} <= 0: the conditions are "
+                      "not strictly feasible for these rate bounds (with the normalization of the solve)")
+    elif out.get("last") is not None:
+        out["why"] = (f"every solved point failed the numpy re-check (worst margin {out['worst']:.3g} < tolerance "
+                      f"{tolerance:g}): numerically marginal, not certified")
+    else:
+        out["why"] = f"no solve gave a solution (last solver status: {out['solver_status']}); not proved infeasible"
+    return out
+
+
+def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4, steps: int = 12) -> dict:
+    """The largest uniform phi that certifies, by bisection on log phi (feasibility is monotone: a smaller
+    phi gives a smaller P_phi, since P_k + R >= 0). The result of the largest certified phi, with
+    ``phi_max`` (certified) and ``phi_fail`` (the smallest phi tried that failed, or None)."""
+    r = prob["r"]
+    seconds = [0.0]
+
+    def run(p: float) -> dict:
+        res = search(prob, np.full(r, p), tolerance)
+        seconds[0] += res["seconds"]
+        return res
+
+    tried: list[tuple[float, dict]] = []  # (phi, result), in the order tried
+    p = 1.0
+    tried.append((p, run(p)))
+    up = tried[0][1]["found"] is not None
+    while (p < hi) if up else (p > lo):
+        p = min(4 * p, hi) if up else max(p / 4, lo)
+        tried.append((p, run(p)))
+        if (tried[-1][1]["found"] is not None) != up:
+            break
+    good = [(q, res) for q, res in tried if res["found"] is not None]
+    bad = [q for q, res in tried if res["found"] is None]
+    if not good:
+        return dict(tried[-1][1], phi_max=None, phi_fail=min(bad), seconds=seconds[0])
+    g, res_good = max(good, key=lambda item: item[0])
+    b = min((q for q in bad if q > g), default=None)
+    for _ in range(steps if b is not None else 0):
+        if b is None or b / g < 1.01:
+            break
+        mid = float(np.sqrt(g * b))
+        res = run(mid)
+        if res["found"] is not None:
+            g, res_good = mid, res
+        else:
+            b = mid
+    return dict(res_good, phi_max=g, phi_fail=b, seconds=seconds[0])

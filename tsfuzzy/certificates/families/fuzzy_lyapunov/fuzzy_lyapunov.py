@@ -1,0 +1,513 @@
+"""Fuzzy (non-quadratic) Lyapunov certificates of the PDC loop, analysis and synthesis, re-checked in numpy.
+
+The continuous-time TS model x' = sum_i h_i(x) (A_i x + B_i u) with the PDC
+law u = -sum_j h_j K_j x is x' = G(h) x, G(h) = sum_ij h_i h_j G_ij,
+G_ij = A_i - B_i K_j. The Lyapunov function is
+
+    V(x) = x^T P(h) x,   P(h) = sum_k h_k(x) P_k,   P_k > 0,
+
+whose derivative V' = x^T (P G + G^T P + sum_k h_k' P_k) x carries the
+memberships' rates h_k' = dh_k/dt. Since sum_k h_k = 1, sum_k h_k' = 0, so
+for any symmetric R, sum_k h_k' P_k = sum_k h_k' (P_k + R); when P_k + R >= 0
+and |h_k'| <= phi_k this is <= sum_k phi_k (P_k + R) =: P_phi (Tanaka, Hori &
+Wang 2003, with R of Mozelli et al. 2009). Finsler's lemma adds, for any
+M, N (n x n), the zero term 2 (x^T M + x'^T N)(x' - G x); in xi = [x; x']::
+
+    V' <= xi^T Q(h) xi,   Q(h) = [[P_phi - He(M G(h)),  P(h) + M - G(h)^T N^T],
+                                  [*,                   N + N^T             ]]
+
+(He(X) = X + X^T), and Q(h) = sum_k sum_i sum_j h_k h_i h_j Q_kij with
+Q_kij the same block with P_k and G_ij. Q(h) < 0 gives V' < 0 for x != 0
+(xi = [x; G x] != 0). Q(h) is a homogeneous cubic in h; the finite set used
+here asks every coefficient to be negative definite: for every multiset
+{a <= b <= c} of rules that can fire together, the sum of Q_kij over the
+distinct orderings (k, i, j) of (a, b, c) is < 0 (the Polya condition of
+degree 0 for the cubic, as in Sala & Arino 2007; since the monomials are >= 0
+and sum to (sum_k h_k)^3 = 1, Q(h) < 0 follows). When Q_kij does not depend on
+j (an autonomous or common-gain loop) it contains the double-sum conditions of
+Tanaka et al. 2003 and Mozelli et al. 2009 (Q_kk < 0, Q_kl + Q_lk < 0). The
+per-k form "for every k, Q_kii < 0 and Q_kij + Q_kji < 0" is NOT used: at
+phi -> 0 it makes every P_k a common quadratic Lyapunov function, so it can
+never certify what the quadratic certificate refuses (on the Tanaka-Hori-Wang
+example it is infeasible for every phi). Plus P_k > 0 and P_k + R >= 0
+(checked with a margin, P_k + R > 0). Analysis (K_j given) is linear in
+(P_k, R, M, N).
+
+Synthesis (common slack M = -W, N = -mu W, W = Y^-T; congruence by
+diag(Y, Y); Pt_k = Y^T P_k Y, Rt = Y^T R Y, Z_j = K_j Y; Y square, not
+symmetric; mu > 0 fixed, a line search over mu)::
+
+    [[Pt_phi + He(A_i Y - B_i Z_j),  Pt_k - Y + mu (A_i Y - B_i Z_j)^T],
+     [*,                             -mu (Y + Y^T)                      ]]
+
+(the same cubic-coefficient conditions), K_j = Z_j Y^-1. (The
+off-diagonal block is Pt_k - Y: Y^T M Y = -Y^T Y^-T Y = -Y.) Every LMI is
+re-checked in numpy in the user's coordinates in the ANALYSIS form above,
+from (A_i, B_i, K_j, P_k, R, M, N, phi), with
+:func:`~tsfuzzy.certificates.core.verify.check_negative` and a bound of the
+rounding made in forming it; ``verified`` comes only from that re-check.
+
+The certificate is conditional and regional. |h_k'| <= phi_k is an
+assumption on the closed loop, so it is only used on a bounded set: the
+level set Omega_c = {x : V(x) <= c}. Since min_k x^T P_k x <= V(x), Omega_c
+lies in the union of the ellipsoids {x^T P_k x <= c}; c is chosen so that
+each of them lies in the model's region (``ts.region``, required), so that
+V' < 0 holds on Omega_c wherever the rate bound holds, and Omega_c is then
+invariant. The rates are bounded on a dense sample of Omega_c (jittered,
+seeded rays from the origin to its boundary, the boundary refined by
+bisection): h' = (dh/dx) x', x' the TS closed loop, the largest of a tiny
+central difference and secants with a step of the sample spacing (which see
+a jump or a steep band between sample points; see
+:mod:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region`). h(x) >= 0 and
+sum_k h_k = 1 are checked at every sample point (ParameterError otherwise).
+When the sampled max exceeds phi_k, c is shrunk (bisection) until it does
+not. A sample is not a proof: the status says "conditionally certified",
+and the certificate reports the sampled max and the number of points. The region of
+attraction reported is the inner ellipsoid {x^T P_hi x <= c}, P_hi >= P_k
+for every k (checked in numpy), inside Omega_c since V(x) <= x^T P_hi x.
+With one rule, h' = 0 and the certificate is the quadratic one. The
+memberships are assumed continuous and piecewise C1 (the scope says so); the
+secants flag a jump they straddle, and a rule whose h varies on the sample
+with every sampled rate exactly 0 (piecewise constant) is reported. A model
+with a disturbance (``ts.E``) is refused: there is no disturbance form here.
+
+References
+----------
+K. Tanaka, T. Hori, H. O. Wang, A multiple Lyapunov function approach to
+stabilization of fuzzy control systems, IEEE Trans. Fuzzy Syst. 11(4),
+582-589, 2003. L. A. Mozelli, R. M. Palhares, G. S. C. Avellar, A systematic
+approach to improve multiple Lyapunov function stability and stabilization
+conditions for fuzzy systems, Information Sciences 179, 2009, and
+L. A. Mozelli, R. M. Palhares, F. O. Souza, E. M. A. M. Mendes, Reducing
+conservativeness in recent stability conditions of TS fuzzy systems,
+Automatica 45(6), 1580-1583, 2009 (the slack R and the Finsler multipliers).
+A. Sala, C. Arino, Asymptotically necessary and sufficient conditions for
+stability and performance in fuzzy control: applications of Polya's
+theorem, Fuzzy Sets and Systems 158(24), 2007.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ...._validation import check_finite_array
+from ....exceptions import ParameterError, ShapeError
+from ...core.caveats import caveats
+from ...core.certificate import CONDITIONAL, Certificate
+from ...core.verify import check_negative, definiteness_margin, rounding_error
+
+__all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
+           "fuzzy_certificate", "certify_fuzzy", "synthesize_fuzzy", "REFERENCE", "KIND"]
+
+
+REFERENCE = ("fuzzy Lyapunov function V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k: K. Tanaka, T. Hori, "
+             "H. O. Wang, IEEE Trans. Fuzzy Syst. 11(4), 2003; slack R and Finsler multipliers M, N: L. A. Mozelli, "
+             "R. M. Palhares et al., Automatica 45(6), 2009; the triple sum sum_kij h_k h_i h_j Q_kij < 0 by its "
+             "coefficients (each multiset's sum over orderings < 0; Polya degree 0, Sala & Arino 2007)")
+#: the name of the conditions in ``Certificate.relaxation`` (not one of the quadratic relaxations' registry)
+RELAXATION = "fuzzy-triple-sum"
+
+
+@dataclass(frozen=True, eq=False)
+class FuzzySolution:
+    """A solved point in user coordinates: P_k (r, n, n), R, M, N, the gains K_j, the rates phi, mu, t."""
+
+    P: np.ndarray
+    R: np.ndarray
+    M: np.ndarray
+    N: np.ndarray
+    K: np.ndarray
+    phi: np.ndarray
+    mu: float | None
+    t: float | None
+
+
+def check_membership_rate(ts, membership_rate):
+    """``membership_rate`` as an (r,) array of positive bounds phi_k, or the string "max".
+
+    Raises
+    ------
+    ParameterError
+        None, a boolean, a string other than "max", a number <= 0, NaN or
+        inf, or an array whose length is not the number of rules.
+    """
+    r = ts.n_rules
+    if isinstance(membership_rate, str):
+        if membership_rate.lower() == "max":
+            return "max"
+        raise ParameterError(f"membership_rate must be a positive number, one per rule ({r}), or \"max\"; "
+                             f"got {membership_rate!r}")
+    if membership_rate is None:
+        raise ParameterError('lyapunov="fuzzy" needs membership_rate: phi with |dh_k/dt| <= phi_k (a positive '
+                             f'number, one per rule ({r}), or "max" for the largest uniform phi that certifies)')
+    if isinstance(membership_rate, (bool, np.bool_)):
+        raise ParameterError(f"membership_rate must be a positive number, not a boolean: got {membership_rate!r}")
+    try:  # the one array check: numbers only (no booleans, in lists too), every entry finite
+        phi = check_finite_array("membership_rate", membership_rate)
+    except ShapeError as exc:
+        raise ParameterError(f"membership_rate must be finite and > 0, one number or one per rule ({r}): "
+                             f"{exc}") from None
+    if phi.ndim == 0:
+        phi = np.full(r, float(phi))
+    if phi.ndim != 1 or phi.shape[0] != r:
+        raise ParameterError(f"membership_rate must be one number or one per rule: this model has {r} rules, "
+                             f"got shape {np.shape(membership_rate)} ({membership_rate!r})")
+    if np.any(phi <= 0):
+        raise ParameterError(f"membership_rate must be finite and > 0 (a bound |dh_k/dt| <= phi_k), "
+                             f"got {membership_rate!r}")
+    return phi
+
+
+def check_fuzzy_model(ts):
+    """A continuous-time TS model with memberships, a region and no disturbance, whose memberships pass their check.
+
+    Raises
+    ------
+    ParameterError
+        A discrete-time model, a polytope (no memberships), a model with a
+        disturbance input (``ts.E``), no region, or a region without 0 inside.
+    """
+    from ...core.arguments import check_model
+
+    if getattr(ts, "is_discrete", False):  # a TSModel with dt set (a control.StateSpace has a dt of its own)
+        raise ParameterError(
+            f'lyapunov="fuzzy" is for continuous-time TS models; this one is discrete-time (dt='
+            f"{ts.dt:g} s): its conditions (with dh/dt) do not apply to x(k+1) = ... ; use the "
+            "quadratic discrete-time certificate (the default lyapunov)")
+    if not ts.has_memberships:
+        raise ParameterError(
+            'lyapunov="fuzzy" needs the memberships h(x): this model is a polytope with unknown weights, so '
+            "there is no h(x) to differentiate and no bound on dh/dt; use the quadratic certificate (the default)")
+    ts = check_model(ts)
+    if ts.E is not None:
+        raise ParameterError(
+            'lyapunov="fuzzy" has no disturbance form: this model has a disturbance input E w (|w| <= w_max), '
+            "and V' < 0 with w = 0 says nothing about x tending to 0 when w != 0; use the quadratic invariant "
+            "ellipsoid (the default lyapunov), or build the model without E")
+    if not ts.region:
+        raise ParameterError(
+            'lyapunov="fuzzy" needs the model\'s region (ts.region): the bound |dh_k/dt| <= phi_k is an '
+            "assumption that the certificate checks on a bounded level set inside that region; build the model "
+            "with region={state: (lo, hi)} (TSModel.from_matrices(..., region=...))")
+    for name, (lo, hi) in ts.region.items():
+        if not lo < 0 < hi:
+            raise ParameterError(f"the region's {name} in [{lo:g}, {hi:g}] does not contain the equilibrium 0 "
+                                 "strictly inside: no level set around 0 fits in it")
+    return ts
+
+
+# --- the numpy re-check, user coordinates, analysis form ------------------------------------------------
+def fuzzy_blocks(A, B, sol: FuzzySolution, mag: bool = False):
+    """Q(k, i, j) of the module notes in numpy (``mag``: entrywise magnitudes of its terms)."""
+    K = sol.K
+    def ab(v: Any) -> Any:
+        return np.abs(v) if mag else v
+
+    P, R, M, N = ab(sol.P), ab(sol.R), ab(sol.M), ab(sol.N)
+    Pphi = sum(sol.phi[k] * (P[k] + R) for k in range(P.shape[0]))
+
+    def Q(k, i, j):
+        Kj = K[0 if K.shape[0] == 1 else j]
+        G = np.abs(A[i]) + np.abs(B[i]) @ np.abs(Kj) if mag else A[i] - B[i] @ Kj
+        MG = M @ G
+        if mag:
+            top = np.block([[Pphi + MG + MG.T, P[k] + M + G.T @ N.T], [(P[k] + M + G.T @ N.T).T, N + N.T]])
+        else:
+            off = P[k] + M - G.T @ N.T
+            top = np.block([[Pphi - MG - MG.T, off], [off.T, N + N.T]])
+        return (top + top.T) / 2
+
+    return Q
+
+
+def triples(r: int, pairs, max_active: int) -> list:
+    """[(label, ordered triples (k, i, j))]: one group per multiset {a <= b <= c} that can fire together.
+
+    The coefficient of h_a h_b h_c in sum_kij h_k h_i h_j Q_kij is the sum of
+    Q over the distinct orderings of (a, b, c); a multiset holding a pair of
+    rules that never fire together (or more distinct rules than fire at
+    once) multiplies a membership product that is identically 0 and is dropped.
+    """
+    from itertools import combinations_with_replacement, permutations
+
+    fire = {tuple(sorted(p)) for p in pairs}
+    out = []
+    for a, b, c in combinations_with_replacement(range(r), 3):
+        distinct = sorted({a, b, c})
+        if len(distinct) > max(max_active, 1) or any((x, y) not in fire for x, y in zip(distinct, distinct[1:])) \
+                or (len(distinct) == 3 and (distinct[0], distinct[2]) not in fire):
+            continue
+        orders = sorted(set(permutations((a, b, c))))
+        label = " + ".join(f"Q_{k + 1}{i + 1}{j + 1}" for k, i, j in orders)
+        out.append((label, orders))
+    return out
+
+
+def _conditions(Q, r: int, pairs, max_active: int) -> list:
+    out = []
+    for label, orders in triples(r, pairs, max_active):
+        terms = [Q(k, i, j) for k, i, j in orders]
+        total = terms[0]
+        for T in terms[1:]:
+            total = total + T
+        out.append((label, total))
+    return out
+
+
+def recheck_fuzzy(prob: dict, sol: FuzzySolution, tolerance: float, state_scale=None):
+    """Every LMI rebuilt from (A_i, B_i, K_j, P_k, R, M, N, phi) in numpy: (passed, worst, rows).
+
+    ``state_scale``: the positive diagonal congruence tried besides each
+    matrix's own (the solve's scaling; diag(d, d) on the 2n blocks).
+    """
+    A, B, r, n = prob["A"], prob["B"], prob["r"], prob["n"]
+    main = _conditions(fuzzy_blocks(A, B, sol), r, prob["pairs"], prob["max_active"])
+    mags = _conditions(fuzzy_blocks(A, B, sol, mag=True), r, prob["pairs"], prob["max_active"])
+    errors = [rounding_error(M) for _, M in mags]
+    d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
+    ok, worst, rows = check_negative(main, tolerance, congruence=np.concatenate([d, d]), errors=errors)
+    extra = []
+    for k in range(r):
+        extra.append((f"P_{k + 1} > 0", definiteness_margin(sol.P[k], d, rounding_error(sol.P[k]))))
+        S = sol.P[k] + sol.R
+        extra.append((f"P_{k + 1} + R > 0", definiteness_margin(
+            S, d, rounding_error(np.abs(sol.P[k]) + np.abs(sol.R)))))
+    worst = min([worst] + [m for _, m in extra])
+    ok = bool(ok and all(m >= tolerance for _, m in extra) and np.all(sol.phi > 0))
+    return ok, float(worst), extra + list(rows)
+
+
+# --- the certificate ------------------------------------------------------------------------------------
+KIND = "fuzzy-lyapunov"
+
+
+def _problem(ts, K, setup, args) -> dict:
+    return dict(A=np.asarray(ts.As, dtype=float), B=np.asarray(ts.Bs, dtype=float), K=K, n=ts.n_states,
+                m=ts.n_inputs, r=ts.n_rules, common=setup.common_gain, pairs=tuple(setup.pairs),
+                max_active=int(setup.max_active), solver=args.solver, scale=args.scale)
+
+
+def _fmt(v) -> str:
+    return "[" + ", ".join(f"{float(x):.4g}" for x in np.ravel(v)) + "]"
+
+
+def _not_certified(base: dict, res: dict, K, why: tuple, P=None, rows=()) -> Certificate:
+    return Certificate(verified=False, status="not certified", reasons=why, solver_status=res["solver_status"],
+                       solver_group=res["group"], solve_seconds=res["seconds"], margin=None,
+                       verified_margin=res.get("worst"), P=P, gains=K, decay_rate=None, conditions=tuple(rows),
+                       **base)
+
+
+def _region_claims(ts, sol: FuzzySolution) -> dict:
+    """The level c, the sampled rates on Omega_c, and the inner ellipsoid P_hi (see the module notes)."""
+    from .region import inner_matrix, rate_level, region_level
+
+    c_region = region_level(ts, sol.P)
+    lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region)
+    P_hi, hi_margin = inner_matrix(sol.P)
+    return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin)
+
+
+def _rate_failure(ts, sol: FuzzySolution, lv: dict) -> str:
+    from .region import sample_warnings
+
+    k, x = lv["worst_rule"], lv["worst_point"]
+    point = ", ".join(f"{s} = {v:.4g}" for s, v in zip(ts.state_names, x))
+    return (f"the LMIs hold for phi = {_fmt(sol.phi)}, but the rate assumption fails on every level set tried: "
+            f"|dh_{k + 1}/dt| = {lv['worst_rate']:.4g} > phi_{k + 1} = {sol.phi[k]:.4g} at ({point}) on "
+            f"Omega_c with c = {lv['level']:.3g} (tried down to {1e-12:g} times the region's level); "
+            "a larger membership_rate, or slower memberships, is needed"
+            + "".join("; " + w for w in sample_warnings(lv)))
+
+
+def _certified(ts, base: dict, res: dict, sol: FuzzySolution, rg: dict, rate_max) -> Certificate:
+    from .region import sample_warnings
+
+    c, P_hi = rg["level"], rg["P_hi"]
+    Pinv = np.linalg.inv(P_hi)
+    roa = {"level": float(c), "extents": {s: float(np.sqrt(c * Pinv[k, k])) for k, s in enumerate(ts.state_names)}}
+    rates = _fmt(rg["max_rates"])
+    assumption = (f"assumes |dh_k/dt| <= phi_k = {_fmt(sol.phi)} on Omega_c = {{x : x^T (sum_k h_k(x) P_k) x <= "
+                  f"{c:.4g}}} and memberships continuous and piecewise C1 there; sampled max |dh_k/dt| = {rates} "
+                  f"over {rg['points']} points of Omega_c (on jittered rays from 0 and its boundary; the largest of "
+                  "finite differences and secants of the sample spacing, times the TS closed loop): a sample, "
+                  "not a proof")
+    notes = [f"conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at {rg['points']} points, "
+             f"not proved), V(x) = x^T (sum_k h_k(x) P_k) x decreases along every trajectory of the TS closed loop "
+             f"in Omega_c (c = {c:.4g}), and Omega_c lies in the model's region (each ellipsoid x^T P_k x <= c "
+             f"does); so every trajectory that starts in the ellipsoid x^T P x <= {c:.4g} (P = P_hi >= every P_k, "
+             "the region of attraction reported) stays in Omega_c and tends to 0",
+             f"this is a non-quadratic (fuzzy) Lyapunov certificate: it holds under the assumption on the "
+             f"membership rates, which tsfuzzy checked on a sample only ({assumption})"]
+    notes += sample_warnings(rg)
+    if rg["shrunk"]:
+        notes.append(f"the level was shrunk from {rg['c_region']:.4g} (the largest that fits the region) to "
+                     f"{c:.4g}, where the sampled rates keep within phi (at the larger level |dh_"
+                     f"{rg['first']['worst_rule'] + 1}/dt| reached {rg['first']['worst_rate']:.4g})")
+    if rate_max is not None:
+        notes.append(f'membership_rate="max": the largest uniform phi certified is {rate_max[0]:.4g}'
+                     + (" (the top of the range searched, 1e4)" if rate_max[1] is None else
+                        f" (phi = {rate_max[1]:.4g} did not certify; bisection on log phi to 1%)")
+                     + "; feasibility is monotone in phi, so every smaller phi certifies these LMIs too")
+    if sol.mu is not None:
+        notes.append(f"synthesis: Finsler multipliers M = -Y^-T, N = mu M with mu = {sol.mu:.3g} (line search)")
+    if ts.origin is not None and ts.origin.note:
+        notes.append(ts.origin.note)
+    base = dict(base, scope=base["scope"] + "; " + assumption, scaling=res["found"]["scaling"].to_dict())
+    fl = {"P_k": sol.P.tolist(), "R": sol.R.tolist(), "M": np.asarray(sol.M).tolist(),
+          "N": np.asarray(sol.N).tolist(), "membership_rate": sol.phi.tolist(), "level": float(c),
+          "region_level": float(rg["c_region"]), "sampled_max_rate": np.asarray(rg["max_rates"]).tolist(),
+          "sample_points": int(rg["points"]), "mu": sol.mu, "phi_max": None if rate_max is None else rate_max[0],
+          "meaning": "V = x^T (sum_k h_k P_k) x decreases on {V <= level} assuming |dh_k/dt| <= membership_rate_k "
+                     "there (sampled, not proved); {x^T P x <= level} is inside it",
+          "reference": REFERENCE}
+    cert = Certificate(verified=True, status=CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
+                       solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
+                       verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
+                       region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl},
+                       conditions=tuple(res["found"]["rows"]) + (("P_hi - P_k > 0", rg["hi_margin"]),), **base)
+    return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
+
+
+def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
+                      scale: bool = True):
+    """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or None)."""
+    from ...core.arguments import check_arguments
+    from ...core.common import base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
+    from .build import max_rate, search
+
+    synthesis = gains is None
+    ts = check_fuzzy_model(ts)
+    phi = check_membership_rate(ts, membership_rate)
+    args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
+    K = None if synthesis else check_gains(ts, gains)
+    setup = setup_for(ts, K, "wtg1996", 1)
+    reasons, diagnosis = necessary_conditions(ts, K, synthesis)
+    base = dict(base_fields(ts, setup, args.solver, args.tolerance, diagnosis), kind=KIND, relaxation=RELAXATION,
+                relaxation_reference=REFERENCE)
+    if reasons:
+        reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
+                                   "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
+        return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
+    prob = _problem(ts, K, setup, args)
+    rate_max = None
+    if isinstance(phi, str):
+        res = max_rate(prob, args.tolerance)
+        rate_max = None if res["phi_max"] is None else (res["phi_max"], res["phi_fail"])
+    else:
+        res = search(prob, phi, args.tolerance)
+    found = res["found"]
+    if found is None:
+        why = res["why"]
+        if isinstance(phi, str):
+            why = f'membership_rate="max": no phi in [1e-4, 1e4] certifies; at phi = {res["phi_fail"]:g}: {why}'
+        last = res.get("last")
+        return _not_certified(base, res, K, (why,), rows=res.get("rows", ()),
+                              P=None if last is None else last.P[0]), None
+    sol = found["solution"]
+    rg = _region_claims(ts, sol)
+    if not rg["ok"] or not rg["hi_margin"] > 0:
+        why = _rate_failure(ts, sol, rg) if not rg["ok"] else "the inner ellipsoid P_hi >= P_k failed its check"
+        return _not_certified(base, dict(res, worst=found["worst"]), sol.K, (why,), rows=found["rows"],
+                              P=rg["P_hi"]), None
+    cert = _certified(ts, base, res, sol, rg, rate_max)
+    return cert, sol.K
+
+
+_OWN = ("ts", "gains", "lyapunov", "membership_rate", "solver", "tolerance", "scale", "relaxation", "degree",
+        "backend", "explain")
+
+
+def _refuse_others(options: dict) -> None:
+    """Every option of certify / synthesize that the fuzzy Lyapunov certificate has no form for must be unset."""
+    given = {k: v for k, v in options.items() if k not in _OWN and v is not None}
+    if options.get("relaxation", "wtg1996") != "wtg1996":
+        given["relaxation"] = options["relaxation"]
+    if options.get("degree", 1) != 1:
+        given["degree"] = options["degree"]
+    if options.get("backend", "auto") not in ("auto", "cvxpy"):
+        given["backend"] = options["backend"]
+    if given:
+        raise ParameterError(
+            f"{sorted(given)} do(es) not apply with lyapunov='fuzzy' (it certifies stability with the "
+            "triple-sum conditions, solved through cvxpy; no other relaxation, decay rate, saturation, input or "
+            f"output bound, cost or L2 gain): leave {', '.join(f'{k}={v!r}' for k, v in given.items())} out")
+
+
+def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
+                  scale: bool = True, **others) -> Certificate:
+    """A fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x of the PDC loop with these gains.
+
+    Parameters
+    ----------
+    ts : TSModel
+        Continuous time, with memberships and a region (``ts.region``) that
+        holds 0 strictly inside.
+    gains : array_like
+        (r, m, n) PDC gains or (m, n) one common gain (u = -K x).
+    membership_rate : float, array_like or "max"
+        phi: |dh_k/dt| <= phi_k assumed on the certified level set; one
+        number for every rule, one per rule, or "max" (the largest uniform
+        phi that certifies, by bisection on log phi in [1e-4, 1e4]).
+    solver, tolerance, scale
+        As :func:`tsfuzzy.certify`.
+    **others
+        The other options of :func:`tsfuzzy.certify`: each must be left at
+        its default, else ParameterError.
+
+    Returns
+    -------
+    Certificate
+        ``kind="fuzzy-lyapunov"``; ``bounds["fuzzy_lyapunov"]`` holds P_k, R,
+        M, N, phi, the level c and the sampled rates; ``P`` is P_hi and
+        ``region_of_attraction`` the ellipsoid {x^T P_hi x <= c}.
+
+    Notes
+    -----
+    The LMIs of the module notes; the rate bound is an assumption checked on
+    a sample of Omega_c only (the scope says so). See
+    :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`.
+
+    References
+    ----------
+    Tanaka, Hori and Wang, IEEE TFS 11(4), 2003; Mozelli et al., Automatica 45(6), 2009.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> h = lambda x: np.stack([(1 + np.sin(x[..., 0])) / 2, (1 - np.sin(x[..., 0])) / 2], -1)
+    >>> ts = tsf.TSModel.from_matrices([[[-5, -4], [-1, -2]], [[-2, -4], [20, -2]]], np.zeros((2, 1)),
+    ...                                memberships=h, region={"x1": (-1, 1), "x2": (-1, 1)})
+    >>> tsf.certify(ts, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5).verified
+    True
+    """
+    _refuse_others(others)
+    cert, _ = fuzzy_certificate(ts, gains, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
+                                scale=scale)
+    return cert
+
+
+def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
+                     **others):
+    """PDC gains with a fuzzy Lyapunov certificate (variables Pt_k, Rt, Y, Z_j; K_j = Z_j Y^-1).
+
+    Parameters are those of :func:`certify_fuzzy` (without ``gains``);
+    ``membership_rate="max"`` bisects on phi with a synthesis at each step
+    (about ten times the cost of one). The multiplier mu of N = mu M is
+    searched on :data:`~tsfuzzy.certificates.families.fuzzy_lyapunov.build.MUS`.
+    The gains are re-checked in the analysis form (module notes).
+
+    Returns
+    -------
+    Design
+        Gains None when not certified.
+    """
+    from ...core.common import Design
+
+    _refuse_others(others)
+    cert, K = fuzzy_certificate(ts, None, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
+                                scale=scale)
+    return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

@@ -1,0 +1,1 @@
+"""The L2 gain (H-infinity) of the PDC loop: the bounded real lemma."""
