@@ -160,10 +160,10 @@ def recheck_file(path: str | Path) -> FileRecheck:
     True
     """
     from .core.certificate import _load
-    from .core.certificate_schema import CERTIFICATE_FIELDS, validate_certificate_document
+    from .core.certificate_schema import CERTIFICATE_FIELDS, upgrade_document, validate_certificate_document
     from .report_fields import recheck_report_fields
 
-    doc = _load(path)
+    doc = upgrade_document(_load(path))
     validate_certificate_document(doc)
     cert = Certificate.from_dict({k: v for k, v in doc.items() if k in CERTIFICATE_FIELDS})
     return recheck_report_fields(doc, cert, recheck_certificate(cert))
@@ -201,7 +201,8 @@ def recheck_certificate(cert: Certificate) -> FileRecheck:
             rows = _pdc_rows(cert, data) if ev.lmis == "pdc" else _saturated_rows(cert, data)
     from .file_claims import stated_margin_rows, structure_rows, unproved_claims  # (they use RecheckRow)
 
-    rows = list(rows)
+    rows = [RecheckRow.check(f"family {cert.family!r} is the evidence's LMIs ({ev.lmis!r})",
+                             cert.family == ev.lmis)] + list(rows)
     stated, unmatched = stated_margin_rows(cert, rows)
     rows += unproved_claims(cert, ev.lmis) + structure_rows(cert, data) + stated
     return finish(cert, ev.lmis, rows, tuple(unmatched))

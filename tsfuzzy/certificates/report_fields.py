@@ -59,6 +59,7 @@ FIELD_ROLES: dict[str, tuple[str, str]] = {
     "schema_version": (_R, "the layout's version"),
     "tsfuzzy_version": (_R, "the tsfuzzy that wrote the file"),
     "kind": (_C, "checked against the evidence's family of LMIs"),
+    "family": (_C, "the family whose LMIs are rebuilt: must be the evidence's LMIs"),
     "verified": (_C, "the file's own verdict: the re-check's verdict is recomputed, the flag never trusted"),
     "status": (_C, "the file's own verdict, in words; must agree with verdict/certificate"),
     "reasons": (_R, "text: why not certified, and caveats"),

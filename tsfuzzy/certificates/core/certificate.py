@@ -11,7 +11,7 @@ import numpy as np
 from ..._display import cut, input_unit, list_html, section_html, table_html, unit_of, verdict_html, with_unit
 from ..._version import __version__
 from ...exceptions import CertificateFileError
-from .certificate_schema import (CERTIFICATE_FIELDS, CERTIFICATE_SCHEMA, SCHEMA_VERSION,
+from .certificate_schema import (CERTIFICATE_FIELDS, CERTIFICATE_SCHEMA, SCHEMA_VERSION, upgrade_document,
                                  validate_certificate_document, write_certificate_document)
 from .evidence import Evidence, as_array
 
@@ -61,7 +61,10 @@ class Certificate:
 
     Attributes
     ----------
-    kind : {"quadratic-stability", "invariant-ellipsoid"}
+    kind : {"quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov"}
+    family : {"pdc", "saturated", "hinf", "cost", "discrete", "fuzzy-lyapunov"}
+        The certificate family whose LMIs were solved and re-checked
+        (:data:`tsfuzzy.certificates.families.FAMILIES`); everything that reads a certificate dispatches on it.
     verified : bool
         True only when every LMI passed the independent numpy re-check in the
         user's coordinates (:mod:`tsfuzzy.certificates.core.verify`).
@@ -105,6 +108,7 @@ class Certificate:
     """
 
     kind: str
+    family: str
     verified: bool
     status: str
     reasons: tuple
@@ -147,6 +151,7 @@ class Certificate:
             "schema_version": SCHEMA_VERSION,
             "tsfuzzy_version": self.tsfuzzy_version,
             "kind": self.kind,
+            "family": self.family,
             "verified": bool(self.verified),
             "status": self.status,
             "reasons": list(self.reasons),
@@ -202,10 +207,11 @@ class Certificate:
         CertificateFileError
             When ``doc`` breaks the schema (the message names the key).
         """
+        doc = upgrade_document(doc)
         validate_certificate_document(doc)
         rel, sol = doc["relaxation"], doc["solver"]
         inf = float("inf")
-        return cls(kind=doc["kind"], verified=doc["verified"], status=doc["status"], reasons=tuple(doc["reasons"]),
+        return cls(kind=doc["kind"], family=doc["family"], verified=doc["verified"], status=doc["status"], reasons=tuple(doc["reasons"]),
                    relaxation=rel["name"], relaxation_reference=rel["reference"], degree=rel["degree"],
                    solver=sol["name"], solver_status=sol["status"], solver_group=sol["group"],
                    solve_seconds=sol["seconds"], tolerance=doc["tolerance"], margin=doc["margin"],
@@ -247,7 +253,7 @@ class Certificate:
         >>> back.verified, bool(np.array_equal(back.P, cert.P))
         (True, True)
         """
-        doc = _load(source)
+        doc = upgrade_document(_load(source))
         validate_certificate_document(doc)
         return cls.from_dict({k: v for k, v in doc.items() if k in CERTIFICATE_FIELDS})
 

@@ -23,10 +23,13 @@ from ...exceptions import CertificateFileError
 from .evidence import EVIDENCE_SCHEMA, _MATRICES, _MATRIX, _NAMES, _NUMBER, _VECTOR, _nullable, _strict
 
 __all__ = ["CERTIFICATE_FIELDS", "REPORT_FIELDS", "CERTIFICATE_SCHEMA", "SCHEMA_VERSION", "CertificateFileError",
-           "validate_certificate_document", "certificate_document_json", "write_certificate_document"]
+           "upgrade_document", "validate_certificate_document", "certificate_document_json", "write_certificate_document"]
 
-#: Version of the certificate file's layout (2: the evidence, the tsfuzzy version and a strict schema).
-SCHEMA_VERSION = 2
+#: Version of the certificate file's layout (2: the evidence, the tsfuzzy version and a strict schema;
+#: 3: the certificate's family). A version-2 file still reads: :func:`upgrade_document`.
+SCHEMA_VERSION = 3
+#: every certificate family's name (``Certificate.family``; tsfuzzy.certificates.core.family.FAMILY_NAMES)
+FAMILIES = ("fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
 
 
 _NUM_OR_NULL = {"type": ["number", "null"]}
@@ -38,6 +41,7 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
     "schema_version": {"const": SCHEMA_VERSION},
     "tsfuzzy_version": {"type": "string", "description": "the tsfuzzy that made the certificate"},
     "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov"]},
+    "family": {"enum": list(FAMILIES), "description": "which LMIs the certificate solved and re-checks (its family)"},
     "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
     "status": {"enum": ["certified", "conditionally certified", "not certified", "solver inaccurate", "solver error"],
                "description": "conditionally certified: the claim rests on an assumption sampled, not proved "
@@ -147,6 +151,38 @@ def _message(error) -> str:
     rule = {k: v for k, v in error.schema.items() if k not in ("description", "properties", "items",
                                                                   "additionalProperties", "prefixItems")}
     return f"at {where}: {value} breaks {error.validator} ({' '.join(str(rule).split())[:160]})"
+
+
+def _upgraded_certificate(doc: Any) -> Any:
+    if not isinstance(doc, dict) or doc.get("schema_version") != 2 or "family" in doc:
+        return doc
+    evidence = doc.get("evidence")
+    lmis = evidence.get("lmis") if isinstance(evidence, dict) else None
+    family = "fuzzy-lyapunov" if doc.get("kind") == "fuzzy-lyapunov" else lmis if lmis in FAMILIES else "pdc"
+    out = {}
+    for key, value in doc.items():
+        out[key] = SCHEMA_VERSION if key == "schema_version" else value
+        if key == "kind":
+            out["family"] = family
+    return out
+
+
+def upgrade_document(doc: Any) -> Any:
+    """A version-2 certificate document in the current layout: its family, which version 2 did not record.
+
+    Version 2 carried the family only implicitly, in ``evidence.lmis`` (the LMIs re-checked) and in ``kind``
+    (a fuzzy Lyapunov function); it is read from there once, here, and carried by the value from then on.
+    The certificates a design run's file nests (``comparisons``, ``final``) are upgraded too. Any other
+    document is returned as it is (validation names what is wrong with it).
+    """
+    out = _upgraded_certificate(doc)
+    if not isinstance(out, dict):
+        return out
+    if isinstance(out.get("comparisons"), dict):
+        out = dict(out, comparisons={k: _upgraded_certificate(v) for k, v in out["comparisons"].items()})
+    if isinstance(out.get("final"), dict) and "certificate" in out["final"]:
+        out = dict(out, final=dict(out["final"], certificate=_upgraded_certificate(out["final"]["certificate"])))
+    return out
 
 
 def validate_certificate_document(doc: Any) -> None:

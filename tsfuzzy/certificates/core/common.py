@@ -209,9 +209,10 @@ def membership_scope(ts):
     return out
 
 
-def base_fields(ts, setup, solver, tolerance, diagnosis):
+def base_fields(ts, setup, solver, tolerance, diagnosis, family: str = "pdc"):
+    """The fields every certificate of ``family`` for ``ts`` shares (kind, relaxation, scope, model, ...)."""
     kind = "invariant-ellipsoid" if setup.ellipsoid else "quadratic-stability"
-    return dict(kind=kind, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
+    return dict(kind=kind, family=family, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
                 degree=setup.degree, solver=solver, tolerance=tolerance, region=ts.region,
                 scope=scope_of(ts) + membership_scope(ts),
                 state_names=ts.state_names, model=model_info(ts), diagnosis=diagnosis)

@@ -209,7 +209,7 @@ def _run(ts, K, cost, *, x0, objective, relaxation, degree, solver, tolerance, s
                            solver=solver, scale=scale)
     setup = setup_for(ts, K, args.relaxation, args.degree)
     reasons, diagnosis = necessary_conditions(ts, K, synthesis)
-    base = base_fields(ts, setup, args.solver, args.tolerance, diagnosis)
+    base = base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="cost")
     if reasons:
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails")
     prob = Problem(ts.As, ts.Bs, Q, R, setup, obj, x, args.solver)

@@ -327,7 +327,7 @@ def _necessary(prob: _Problem, sigma) -> list[str]:
 
 def _base(prob: _Problem, args) -> dict:
     ts = prob.ts
-    return dict(kind="quadratic-stability", relaxation=args.relaxation,
+    return dict(kind="quadratic-stability", family="discrete", relaxation=args.relaxation,
                 relaxation_reference=DISCRETE_RELAXATIONS[args.relaxation], degree=1, solver=args.solver,
                 tolerance=args.tolerance, region=ts.region, state_names=ts.state_names, model=model_info(ts),
                 scope=(f"discrete-time (sampling time T = {ts.dt:g} s), x(k+1) = sum h_i h_j "

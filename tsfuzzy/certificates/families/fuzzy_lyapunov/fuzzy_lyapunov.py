@@ -386,7 +386,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     K = None if synthesis else check_gains(ts, gains)
     setup = setup_for(ts, K, "wtg1996", 1)
     reasons, diagnosis = necessary_conditions(ts, K, synthesis)
-    base = dict(base_fields(ts, setup, args.solver, args.tolerance, diagnosis), kind=KIND, relaxation=RELAXATION,
+    base = dict(base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="fuzzy-lyapunov"), kind=KIND, relaxation=RELAXATION,
                 relaxation_reference=REFERENCE)
     if reasons:
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "

@@ -278,7 +278,7 @@ def hinf_certificate(ts, gains=None, *, hinf, relaxation: str = "wtg1996", degre
     K = None if gains is None else check_gains(ts, gains)
     setup = setup_for(ts, K, args.relaxation, args.degree)
     reasons, diagnosis = necessary_conditions(ts, K, gains is None)
-    base = base_fields(ts, setup, args.solver, args.tolerance, diagnosis)
+    base = base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="hinf")
     base["kind"] = "quadratic-stability"  # an L2 gain from x(0) = 0, not an invariant ellipsoid
     if reasons:
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None

@@ -369,7 +369,8 @@ def _saturated_problem(ts, gains, *, saturation, gain_bound, relaxation, degree,
         grid = (np.asarray(args.alphas, float) if args.alphas is not None else rho_scale * np.geomspace(1e-3, 2.0, 12))
     else:
         grid = np.array([0.0 if args.decay_rate is None else float(args.decay_rate)])
-    base = base_fields(ts, setup, args.solver, args.tolerance, tuple(dd.summary() for dd in ts.diagnose()))
+    base = base_fields(ts, setup, args.solver, args.tolerance, tuple(dd.summary() for dd in ts.diagnose()),
+                       family="saturated")
     base["scaling"] = sc.to_dict()
     return prob, grid, base, args, (name, cvec)
 
