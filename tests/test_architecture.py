@@ -182,3 +182,87 @@ def test_physics_knows_no_ts_and_ts_knows_no_plant():
             assert dst not in ("ts", "models"), (mod, target)
         if src == "ts":
             assert dst not in ("plants", "models"), (mod, target)
+
+
+# --- inside certificates/: the families and their core (issue 21) ------------------------------------------
+CERT = "tsfuzzy.certificates"
+#: the modules that read the family registry (FAMILIES, by_name, family_of): the entries only
+REGISTRY_READERS = {f"{CERT}.entry", f"{CERT}.recheck", f"{CERT}.families"}
+
+
+def _cert_module_edges() -> dict[str, set[str]]:
+    """Module -> the modules of certificates/ it imports (an imported name that is a module counts as it)."""
+    modules = {_module_name(p) for p in (ROOT / "certificates").rglob("*.py")}
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for mod, target, names in _edges():
+        if mod not in modules:
+            continue
+        for t in [target] + [f"{target}.{n}" for n in names]:
+            if t in modules and t != mod:
+                graph[mod].add(t)
+    return graph
+
+
+def _place(module: str) -> str:
+    """"core", "families.<name>", "families" (the registry) or "entry" (the modules at the folder's top)."""
+    parts = module.split(".")[2:]
+    if parts[:1] == ["core"]:
+        return "core"
+    if parts[:1] == ["families"]:
+        return "families" if len(parts) == 1 else f"families.{parts[1]}"
+    return "entry"
+
+
+def test_no_import_cycle_inside_certificates():
+    """Between the modules of certificates/ (lazy imports count): no cycle, and so no workaround for one."""
+    graph = _cert_module_edges()
+    state: dict[str, int] = {}
+
+    def visit(node, trail):
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                pytest.fail("import cycle in certificates/: " + " -> ".join(trail + [node, nxt]))
+            if nxt not in state:
+                visit(nxt, trail + [node])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [])
+
+
+def test_a_family_imports_core_and_lmi_only():
+    """A family's modules import certificates/core (and the stages below certificates), never another family
+    or an entry; core imports no family."""
+    bad = []
+    for mod, targets in _cert_module_edges().items():
+        src = _place(mod)
+        for t in targets:
+            dst = _place(t)
+            if src.startswith("families.") and dst not in ("core", src):
+                bad.append((mod, t))
+            if src == "core" and dst != "core":
+                bad.append((mod, t))
+    assert not bad, "imports across families (or from core into a family / an entry):\n" + "\n".join(map(str, bad))
+    below = set(ORDER[:ORDER.index("certificates")]) | SHARED
+    outside = [(m, t) for m, t, _ in _edges() if _place(m) != "entry" and m.startswith(CERT + ".")
+               and _stage(t) not in below | {"certificates"}]
+    assert not outside, f"certificates/core and the families import only stages below them: {outside}"
+
+
+def test_only_the_entries_read_the_registry():
+    readers = {m for m, t, names in _edges() if t == f"{CERT}.families" and m != f"{CERT}.families"}
+    assert readers and readers <= REGISTRY_READERS, f"only the entries read FAMILIES: {sorted(readers)}"
+
+
+def test_every_family_is_registered_once():
+    from tsfuzzy.certificates.core.family import FAMILY_NAMES
+    from tsfuzzy.certificates.families import FAMILIES
+
+    folders = sorted(p.parent.name for p in (ROOT / "certificates" / "families").glob("*/family.py"))
+    assert sorted(f.name.replace("-", "_") for f in FAMILIES) == folders
+    assert tuple(f.name for f in FAMILIES) == FAMILY_NAMES
+    from tsfuzzy.certificates.core.certificate_schema import FAMILIES as SCHEMA_FAMILIES
+
+    assert set(SCHEMA_FAMILIES) == set(FAMILY_NAMES)

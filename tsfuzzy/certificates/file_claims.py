@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .core.certificate import Certificate
-from .certificate_file import RecheckRow
+from .core.file_data import RecheckRow
 
 __all__ = ["unproved_claims", "structure_rows", "stated_margin_rows", "MARGIN_SLACK"]
 
@@ -88,7 +88,7 @@ def structure_rows(cert: Certificate, data: Any) -> list:
         rows.append(RecheckRow.check("rule structure: evidence and model record agree", same))
     for name, (lo, hi) in (cert.region or {}).items():
         rows.append(RecheckRow.check(f"region {name} in [{lo:g}, {hi:g}] contains the equilibrium 0", lo < 0 < hi))
-    if ev.lmis == "saturated" and cert.region:
+    if cert.family == "saturated" and cert.region:  # its LMIs keep the ellipsoid in a box: it must lie in the region
         names = list(cert.state_names)
         box = {int(k): float(b) for k, b in ev.box}
         for name, (lo, hi) in cert.region.items():

@@ -47,7 +47,8 @@ from __future__ import annotations
 import numpy as np
 
 from .core.certificate import Certificate
-from .certificate_file import FileRecheck, RecheckRow, agreement_row, finish, recheck_certificate
+from .core.file_data import FileRecheck, RecheckRow, agreement_row, finish
+from .recheck import recheck_certificate
 
 __all__ = ["FIELD_ROLES", "recheck_report_fields", "final_status"]
 

@@ -72,7 +72,7 @@ def _row(label: str, K: Any, cert: Certificate, plant: Any, ts: TSModel, control
     v = spec.validation
     row: dict[str, Any] = {"gains": label, "certificate": cert.status, "verified": bool(cert.verified),
                            "bound": None, "x0": x0.tolist(), "x0_in_region_of_attraction": None}
-    if cert.verified and cert.bounds and "cost" in cert.bounds:
+    if cert.verified and cert.family == "cost":
         P = np.asarray(cert.P, dtype=float)
         row["bound"] = float(x0 @ P @ x0)
         roa = cert.region_of_attraction

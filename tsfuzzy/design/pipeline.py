@@ -119,7 +119,7 @@ class DesignResult:
         elif s["verdict"] == "no run covered" and s.get("sample_time") is not None:
             val = (f"validation: {runs} runs of the continuous plant under the sampled law (T = "
                    f"{s['sample_time']:g} s) shown, not judged (the certificate covers the discretized TS model)")
-        elif s["verdict"] == "no run covered" and cert.bounds and "l2_gain" in cert.bounds:
+        elif s["verdict"] == "no run covered" and cert.family == "hinf" and cert.bounds:
             val = (f"validation: {runs} runs shown, not judged (an L2-gain certificate bounds ||z||_2 / ||w||_2 "
                    "from x(0) = 0; it states no envelope for a run)")
         elif s["verdict"] == "no run covered":
@@ -268,7 +268,7 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     status = "conditionally certified" if cert.verified and cert.conditional else cert.status
     say(f"certificate: {status} ({timings['gains and certificate']:.1f} s)")
     comparisons = models.compare(spec, plant, ts) if models.compare is not None else {}
-    if "fuzzy_lyapunov" in (cert.bounds or {}) and cert.gains is not None:  # what the fuzzy V bought
+    if cert.family == "fuzzy-lyapunov" and cert.bounds and cert.gains is not None:  # what the fuzzy V bought
         comparisons = {**comparisons, **quadratic_comparisons(spec, ts, cert.gains)}
     final = models.final(spec, plant, ts, cert, gains) if models.final is not None else None
     if final is not None:

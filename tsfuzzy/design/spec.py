@@ -63,7 +63,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..certificates.families.saturated.saturation import SATURATION_MAX
+from ..certificates.families.saturated.lmis import SATURATION_MAX
 from ..exceptions import DesignFileError, ParameterError
 from ..friction import FRICTIONS
 from ..simulation.checks import ADAPTIVE, T_FINAL_MAX

@@ -113,8 +113,8 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     P = np.asarray(cert.P, dtype=float)
     g = spec.gains
     sat = None if not cert.saturation else np.asarray(cert.saturation["u_max"], dtype=float)
-    T = getattr(ts, "dt", None)
-    if T is not None:  # a digital PDC: the certificate is of the discretized TS model (issue 10)
+    if cert.family == "discrete":  # a digital PDC: the certificate is of the discretized TS model (issue 10)
+        T = float(ts.dt)
         sigma = float(np.exp(-float(cert.decay_rate or 0.0) * T))
         return Claim("model only", P, idx=idx, sample_time=float(T), sigma=sigma,
                      short="shown, not judged: the certificate covers the discretized TS model, not the continuous "
@@ -122,7 +122,7 @@ def claim_of(spec, plant, ts, cert) -> Claim:
                      text=f"the certificate holds for the discretized TS model (zero-order hold, T = {T:g} s) only, "
                           "not for the continuous plant: the plant's runs under the sampled law are shown, with "
                           f"V(x(kT)) against the model's envelope sigma^(2k) V(x0), sigma = {sigma:.6g}, not judged")
-    if cert.bounds and "l2_gain" in cert.bounds:  # a statement from x(0) = 0 over all w: no envelope of a run
+    if cert.family == "hinf":  # a statement from x(0) = 0 over all w: no envelope of a run
         return Claim("model only", P, idx=idx, short="shown, not judged: an L2-gain certificate states no envelope "
                                                     "for a run", text=(
             f"the L2-gain certificate bounds ||z||_2 <= {float(cert.bounds['l2_gain']):.6g} ||w||_2 from x(0) = 0 "
@@ -156,7 +156,7 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     roa = cert.region_of_attraction
     if not roa or roa["level"] <= 0:
         return Claim("model only", P, idx=idx, text="no region of attraction: the certificate covers no plant run")
-    if cert.bounds and "fuzzy_lyapunov" in cert.bounds:  # V non-quadratic: P (= P_hi) only says who is covered
+    if cert.family == "fuzzy-lyapunov":  # V non-quadratic: P (= P_hi) only says who is covered
         fc, text = fuzzy_claim(ts, cert)
         return Claim("fuzzy", P, 0.0, float(roa["level"]), idx, text=text, fuzzy=fc)
     alpha = float(cert.decay_rate or 0.0)
@@ -170,7 +170,7 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     text = (f"V(x(t)) <= V(x0) exp(-2 * {alpha:.4g} t) for x0 with V(x0) <= {roa['level']:.4g} "
             "(the region-of-attraction estimate)")
     cost = None
-    if cert.bounds and "cost" in cert.bounds:  # V' + x^T Q x + u^T R u < 0: J(0..t) + V(x(t)) <= V(x0)
+    if cert.family == "cost":  # V' + x^T Q x + u^T R u < 0: J(0..t) + V(x(t)) <= V(x0)
         cost = (np.asarray(cert.bounds["cost"]["Q"], dtype=float), np.asarray(cert.bounds["cost"]["R"], dtype=float))
         text += ", and the guaranteed cost: J(0..t) + V(x(t)) <= V(x0), J = int (x^T Q x + u^T R u) dt"
     if sat is not None:

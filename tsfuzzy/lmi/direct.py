@@ -32,6 +32,11 @@ def transpose(M):
     return M.T
 
 
+def sym(M):
+    """The symmetric part (M + M^T) / 2 of a cvxpy expression, a 2-D array or a batch of matrices."""
+    return (M + transpose(M)) / 2
+
+
 def bmat_any(rows):
     """np.block for batches: 2-D blocks are broadcast to the batch of the others."""
     lead = ()

@@ -160,7 +160,7 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
          f"- gains: {spec.gains.method}"
          + (" (fuzzy Lyapunov function)" if spec.gains.lyapunov == "fuzzy" else
             f" ({spec.gains.relaxation})" if spec.gains.method != "rulewise-lqr" else "")]
-    if cert.conditional and cert.bounds and "fuzzy_lyapunov" in cert.bounds:
+    if cert.family == "fuzzy-lyapunov" and cert.bounds:  # (a refused one records no bounds)
         fl = cert.bounds["fuzzy_lyapunov"]
         L.append(f"- fuzzy Lyapunov function V = x^T (sum_k h_k(x) P_k) x, assumed |dh_k/dt| <= phi_k = "
                  f"{fmt_value(fl['membership_rate'])} (sampled max {fmt_value(fl['sampled_max_rate'])} over "
@@ -170,10 +170,10 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
         L.append(f"- digital PDC: the TS model sampled with a zero-order hold at T = {fmt(spec.model.dt)} s "
                  "(model.dt); the certificate is of that discrete-time model, the validation runs the "
                  "sampled law (held between samples) on the continuous plant")
-    if cert.bounds and "l2_gain" in cert.bounds:
+    if cert.family == "hinf" and cert.bounds:
         L.append(f"- certified L2 gain: ||z||_2 <= {fmt(cert.bounds['l2_gain'])} ||w||_2 from x(0) = 0, z = C x + D u "
                  f"with C = {fmt_value(cert.bounds['C'])}, D = {fmt_value(cert.bounds['D'])} (gains.hinf)")
-    if spec.gains.method == "guaranteed-cost" and cert.bounds and "cost" in cert.bounds:
+    if spec.gains.method == "guaranteed-cost" and cert.family == "cost" and cert.bounds:
         c = cert.bounds["cost"]
         L.append(f"- guaranteed cost: {round_long_numbers(c['meaning'])}, bound {fmt(c['bound'])} ({c['reference']})")
     if spec.gains.saturation is not None:

@@ -58,9 +58,9 @@ def _guarantee(result: Any, units: dict[str, str]) -> str:
                     f"$\\le$ {quantity(rate, unit + '/s' if unit else '', rounding='down')}"
                     + _input_limit(result, units))
         return f"final bound $|{name} - r| \\le$ {quantity(bound, unit, rounding='up')}" + _input_limit(result, units)
-    if "l2_gain" in b:
+    if cert.family == "hinf" and b:
         return f"L2 gain $\\lVert z\\rVert_2 \\le {fmt(b['l2_gain'])}\\,\\lVert w\\rVert_2$ from $x(0) = 0$"
-    if "cost" in b:
+    if cert.family == "cost" and b:
         return f"guaranteed cost $J \\le$ {fmt(b['cost']['bound'])} from x0" + _input_limit(result, units)
     decay = f" with decay rate $\\alpha =$ {fmt(cert.decay_rate)} 1/s" if cert.decay_rate else ""
     if cert.region_of_attraction:

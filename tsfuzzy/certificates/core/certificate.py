@@ -211,7 +211,8 @@ class Certificate:
         validate_certificate_document(doc)
         rel, sol = doc["relaxation"], doc["solver"]
         inf = float("inf")
-        return cls(kind=doc["kind"], family=doc["family"], verified=doc["verified"], status=doc["status"], reasons=tuple(doc["reasons"]),
+        return cls(kind=doc["kind"], family=doc["family"], verified=doc["verified"], status=doc["status"],
+                   reasons=tuple(doc["reasons"]),
                    relaxation=rel["name"], relaxation_reference=rel["reference"], degree=rel["degree"],
                    solver=sol["name"], solver_status=sol["status"], solver_group=sol["group"],
                    solve_seconds=sol["seconds"], tolerance=doc["tolerance"], margin=doc["margin"],
@@ -274,9 +275,10 @@ class Certificate:
     @property
     def conditional(self) -> bool:
         """True when the claim rests on an assumption sampled, not proved: a fuzzy Lyapunov function's
-        bound |dh_k/dt| <= phi_k on its level set (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`); its file's
+        bound |dh_k/dt| <= phi_k on its level set
+        (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`); its file's
         ``status`` (and a design file's ``verdict``) then says "conditionally certified"."""
-        return self.kind == "fuzzy-lyapunov" or self.status == CONDITIONAL
+        return self.family == "fuzzy-lyapunov" or self.status == CONDITIONAL
 
     def _verdict(self) -> str:
         if self.verified:
@@ -320,11 +322,11 @@ class Certificate:
             rows.append(("region of attraction", f"x^T P x <= {roa['level']:.4g}"))
             for k, v in roa["extents"].items():
                 rows.append((f"  |{k}| on it", with_unit(v, unit_of(k, names))))
-        if self.bounds and "l2_gain" in self.bounds:  # hinf.py
-            rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {self.bounds['l2_gain']:.6g}"))
-        if self.bounds and "cost" in self.bounds:  # cost.py
-            rows.append(("guaranteed cost", f"{self.bounds['cost']['meaning']}, "
-                         f"bound {self.bounds['cost']['bound']:.6g}"))
+        b = self.bounds or {}  # the family's record, when it has one (a refused certificate has none)
+        if self.family == "hinf" and "l2_gain" in b:
+            rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {b['l2_gain']:.6g}"))
+        if self.family == "cost" and "cost" in b:
+            rows.append(("guaranteed cost", f"{b['cost']['meaning']}, bound {b['cost']['bound']:.6g}"))
         if self.bounds and "alpha" in self.bounds:
             rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {self.bounds['alpha']:.4g}"))
             for k, v in self.bounds["outputs"].items():

@@ -20,16 +20,18 @@ from pathlib import Path
 from typing import Any
 
 from ...exceptions import CertificateFileError
+from .family import FAMILY_NAMES
 from .evidence import EVIDENCE_SCHEMA, _MATRICES, _MATRIX, _NAMES, _NUMBER, _VECTOR, _nullable, _strict
 
 __all__ = ["CERTIFICATE_FIELDS", "REPORT_FIELDS", "CERTIFICATE_SCHEMA", "SCHEMA_VERSION", "CertificateFileError",
-           "upgrade_document", "validate_certificate_document", "certificate_document_json", "write_certificate_document"]
+           "upgrade_document", "validate_certificate_document", "certificate_document_json",
+           "write_certificate_document"]
 
 #: Version of the certificate file's layout (2: the evidence, the tsfuzzy version and a strict schema;
 #: 3: the certificate's family). A version-2 file still reads: :func:`upgrade_document`.
 SCHEMA_VERSION = 3
-#: every certificate family's name (``Certificate.family``; tsfuzzy.certificates.core.family.FAMILY_NAMES)
-FAMILIES = ("fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
+#: every certificate family's name (``Certificate.family``)
+FAMILIES = FAMILY_NAMES
 
 
 _NUM_OR_NULL = {"type": ["number", "null"]}

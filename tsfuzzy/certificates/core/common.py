@@ -20,7 +20,7 @@ from ...lmi.relaxations import get_relaxation
 from ...lmi.solvers import check_solver
 from .arguments import check_model
 from .certificate import Certificate
-from ..families.pdc.formulation import Setup
+from .problem import Setup
 
 __all__ = ["Design", "start_level", "output_vector", "setup_for", "check_gains", "scope_of", "region_of_attraction",
            "necessary_conditions", "model_info", "membership_scope", "base_fields", "refusal_certificate",
@@ -212,7 +212,8 @@ def membership_scope(ts):
 def base_fields(ts, setup, solver, tolerance, diagnosis, family: str = "pdc"):
     """The fields every certificate of ``family`` for ``ts`` shares (kind, relaxation, scope, model, ...)."""
     kind = "invariant-ellipsoid" if setup.ellipsoid else "quadratic-stability"
-    return dict(kind=kind, family=family, relaxation=setup.relaxation.name, relaxation_reference=setup.relaxation.reference,
+    return dict(kind=kind, family=family, relaxation=setup.relaxation.name,
+                relaxation_reference=setup.relaxation.reference,
                 degree=setup.degree, solver=solver, tolerance=tolerance, region=ts.region,
                 scope=scope_of(ts) + membership_scope(ts),
                 state_names=ts.state_names, model=model_info(ts), diagnosis=diagnosis)

@@ -71,7 +71,7 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
         return (f"**Claim:** {start}$V(x(t)) \\le 1 + (V(x_0) - 1)\\,e^{{-\\alpha t}}$ with $V = x^\\top P x$ and "
                 f"$\\alpha = {fmt_down(b['alpha'])}$ 1/s, so the ellipsoid $x^\\top P x \\le 1$ is invariant and "
                 f"attracts; on it {outs}.")
-    if cert.bounds and "fuzzy_lyapunov" in cert.bounds:  # conditional on the membership rates (fuzzy_lyapunov.py)
+    if cert.family == "fuzzy-lyapunov" and "fuzzy_lyapunov" in (cert.bounds or {}):  # conditional on the rates
         fl, roa = cert.bounds["fuzzy_lyapunov"], cert.region_of_attraction or {}
         return (f"**Claim:** conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
                 f"{fl['sample_points']} points, not proved), with phi = {fl['membership_rate']}: every "
@@ -117,7 +117,7 @@ def _summary(cert: Any, units: Mapping[str, str] | None, inputs: Sequence[str]) 
         roa = cert.region_of_attraction
         rows.append(("region of attraction", f"x^T P x <= {fmt_down(roa['level'])}"))
         rows += [(f"largest |{k}| on it", _with(v, unit_for(k, names, units))) for k, v in roa["extents"].items()]
-    if cert.bounds and "l2_gain" in cert.bounds:  # hinf.py
+    if cert.family == "hinf" and "l2_gain" in (cert.bounds or {}):  # (a refused one records no bounds)
         rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {fmt_up(cert.bounds['l2_gain'])}"))
     if cert.bounds and "outputs" in cert.bounds:
         rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {fmt_down(cert.bounds['alpha'])} 1/s"))
@@ -172,7 +172,7 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
     rows_text = "Rows and columns are the states" + (
         "; entry (i, k) is in 1 / (unit of state i x unit of state k)" if any(su) else "") + "."
     heads = [named(s, u) for s, u in zip(names, su)]
-    fuzzy = (cert.bounds or {}).get("fuzzy_lyapunov")
+    fuzzy = (cert.bounds or {}).get("fuzzy_lyapunov") if cert.family == "fuzzy-lyapunov" else None
     if fuzzy is not None:  # V = x^T (sum_k h_k P_k) x: the P_k are the Lyapunov matrices, P only bounds them
         for k, Pk in enumerate(fuzzy["P_k"]):
             L += [f"{h}# Lyapunov matrix P_{k + 1} of rule {k + 1} (V(x) = x^T (sum_k h_k(x) P_k) x)", "",

@@ -13,7 +13,7 @@ P^-1). Its extreme value of x_i is sqrt(c (P^-1)_ii).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -21,8 +21,34 @@ from ..._figures import as_runs, axis_label, check_units
 from ..._validation import check_integer, check_real
 from ...exceptions import ArgumentTypeError, ParameterError, UnknownNameError
 
-if TYPE_CHECKING:  # pragma: no cover - typing only
-    from .certificate import Certificate
+
+
+class Certificate(Protocol):
+    """What a figure reads of a :class:`tsfuzzy.Certificate` (so this module needs no import of it)."""
+
+    @property
+    def verified(self) -> bool: ...
+
+    @property
+    def status(self) -> str: ...
+
+    @property
+    def P(self) -> Any: ...
+
+    @property
+    def bounds(self) -> dict | None: ...
+
+    @property
+    def region(self) -> dict | None: ...
+
+    @property
+    def region_of_attraction(self) -> dict | None: ...
+
+    @property
+    def saturation(self) -> dict | None: ...
+
+    @property
+    def state_names(self) -> tuple: ...
 
 __all__ = ["plot_region", "projected_ellipse", "certified_level"]
 

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["definiteness_margin", "definiteness_margins", "check_negative", "project_psd", "rounding_error"]
+__all__ = ["EPS", "definiteness_margin", "definiteness_margins", "check_negative", "project_psd", "rounding_error"]
 
-_EPS = float(np.finfo(float).eps)
+#: the unit roundoff of float64 doubled (machine epsilon), the unit of every rounding bound of the re-check
+EPS = float(np.finfo(float).eps)
 
 
 def rounding_error(magnitude, size: int | None = None) -> np.ndarray:
@@ -34,7 +35,7 @@ def rounding_error(magnitude, size: int | None = None) -> np.ndarray:
     """
     M = np.abs(np.asarray(magnitude, dtype=float))
     n = M.shape[-1] if size is None else int(size)
-    return 32 * (n + 10) * _EPS * M
+    return 32 * (n + 10) * EPS * M
 
 
 def definiteness_margin(N, congruence=None, error=None) -> float:

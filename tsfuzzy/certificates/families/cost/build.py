@@ -1,4 +1,4 @@
-"""The cvxpy side of :mod:`tsfuzzy.certificates.families.cost.cost`: the guaranteed-cost LMIs, the search and the re-check.
+"""The cvxpy side of :mod:`.cost`: the guaranteed-cost LMIs, the search and the re-check.
 
 Scaled coordinates (a congruence, so what is proved does not depend on it):
 x = D x~, u = S u~, and the weights divided by one number sigma, so that
@@ -25,9 +25,11 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from ....lmi.direct import sym
 from ....lmi.scaling import Scaling, candidate_scalings
 from ....lmi.solvers import solve
 from ...core.verify import check_negative, definiteness_margin, project_psd, rounding_error
+from ...core.verify import EPS
 
 __all__ = ["Problem", "search", "bound", "recheck_cost", "scalings", "iterated_balance", "weight_scaling", "DELTAS",
            "FREE_CAP", "BRACKET"]
@@ -38,11 +40,7 @@ DELTAS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 0.5)
 FREE_CAP = 1e6
 #: when step 1 fails, f* is bracketed by centering solves to within this factor
 BRACKET = 1.05
-_EPS = np.finfo(float).eps
 
-
-def _sym(M):
-    return (M + M.T) / 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +121,7 @@ def _scaled(prob: Problem, sc: Scaling):
     A, B = sc.rules(prob.As, prob.Bs)
     Qt, Rt = prob.Q * d[:, None] * d[None, :], prob.R * s[:, None] * s[None, :]
     sigma = max(float(np.linalg.norm(Qt, 2)), float(np.linalg.norm(Rt, 2)))
-    return A, B, _sym(Qt / sigma), _sym(Rt / sigma), sigma
+    return A, B, sym(Qt / sigma), sym(Rt / sigma), sigma
 
 
 def _direction(prob: Problem) -> np.ndarray:
@@ -145,17 +143,17 @@ def _objective_lmis(prob: Problem, d, F_of_X=None, P=None):
         if prob.objective == "trace":
             return cp.sum(cp.multiply(np.diag(Dinv) ** 2, cp.diag(P))), []
         lam = cp.Variable(name="lam")
-        return lam, [_sym(Dinv @ P @ Dinv) << lam * np.eye(n)]
+        return lam, [sym(Dinv @ P @ Dinv) << lam * np.eye(n)]
     X = F_of_X
     if prob.objective == "x0":
         W = (_direction(prob) / d)[:, None]
         g = cp.Variable((1, 1), name="gamma")
-        return g[0, 0], [_sym(cp.bmat([[g, W.T], [W, X]])) >> 0]
+        return g[0, 0], [sym(cp.bmat([[g, W.T], [W, X]])) >> 0]
     if prob.objective == "trace":
         Z = cp.Variable((n, n), symmetric=True, name="Z")
-        return cp.trace(Z), [_sym(cp.bmat([[Z, Dinv], [Dinv, X]])) >> 0]
+        return cp.trace(Z), [sym(cp.bmat([[Z, Dinv], [Dinv, X]])) >> 0]
     lam = cp.Variable(name="lam")
-    return lam, [_sym(cp.bmat([[lam * np.eye(n), Dinv], [Dinv, X]])) >> 0]
+    return lam, [sym(cp.bmat([[lam * np.eye(n), Dinv], [Dinv, X]])) >> 0]
 
 
 def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps: float = 0.0) -> dict:
@@ -180,7 +178,7 @@ def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps
         L = V[:, keep] * np.sqrt(w[keep])
         p = L.shape[1]
         wr, Vr = np.linalg.eigh(Rt)
-        Rh = _sym((Vr * np.sqrt(wr)) @ Vr.T)
+        Rh = sym((Vr * np.sqrt(wr)) @ Vr.T)
         size = n + p + m
 
         def U(i, j):
@@ -192,7 +190,7 @@ def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps
                 rows.append([Rh @ Mj, np.zeros((m, p)), -np.eye(m)])
             else:
                 rows.append([Rh @ Mj, -np.eye(m)])
-            return _sym(cp.bmat(rows))
+            return sym(cp.bmat(rows))
 
         var = X
         f, obj_cons = _objective_lmis(prob, d, F_of_X=X)
@@ -206,7 +204,7 @@ def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps
         def U(i, j):
             Kj = Kt[0 if Kt.shape[0] == 1 else j]
             PG = P @ (A[i] - B[i] @ Kj)
-            return _sym(cp.bmat([[PG + PG.T + Qt, Kj.T @ Rt], [Rt @ Kj, -Rt]]))
+            return sym(cp.bmat([[PG + PG.T + Qt, Kj.T @ Rt], [Rt @ Kj, -Rt]]))
 
         var = P
         f, obj_cons = _objective_lmis(prob, d, P=P)
@@ -214,7 +212,7 @@ def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps
     slacks = {sp.name: cp.Variable((size, size), symmetric=(sp.kind == "sym"), name=sp.name)
               for sp in rel.slacks(r)}
     conds = rel.conditions(U, slacks, r, setup.pairs, setup.max_active, setup.degree,
-                           lambda rows: _sym(cp.bmat(rows)))
+                           lambda rows: sym(cp.bmat(rows)))
     cons = [C << -strict * np.eye(C.shape[0]) for _, C in conds]
     cons += [slacks[sp.name] >> 0 for sp in rel.slacks(r) if sp.psd]
     cons += set_cons + obj_cons
@@ -225,9 +223,9 @@ def _build(prob: Problem, sc: Scaling, K: np.ndarray | None, centered: bool, eps
 def _user_point(prob: Problem, sc: Scaling, b: dict, K: np.ndarray | None):
     """(P, K, slacks) in the user's coordinates from a solved build."""
     d, s, sigma = sc.state, sc.input, b["sigma"]
-    V = _sym(np.asarray(b["var"].value, dtype=float))
+    V = sym(np.asarray(b["var"].value, dtype=float))
     if K is None:  # synthesis: X~ -> P~ = X~^-1; M~_j -> K~_j = M~_j X~^-1 -> K_j = S K~_j D^-1
-        Pt = _sym(np.linalg.inv(V))
+        Pt = sym(np.linalg.inv(V))
         Kt = np.array([np.linalg.solve(V, np.asarray(M.value, dtype=float).T).T for M in b["Ms"]])
         return sigma * Pt / d[:, None] / d[None, :], Kt * s[None, :, None] / d[None, None, :], {}
     L = np.concatenate([1.0 / d, 1.0 / s])  # U_user = sigma L U~ L, L = diag(D^-1, S^-1)
@@ -402,7 +400,7 @@ def search(prob: Problem, K: np.ndarray | None, tolerance: float, scale: bool) -
 
 def bound(prob: Problem, P: np.ndarray) -> float:
     """The certified value of the objective from the re-checked P, rounded up by a bound of its rounding."""
-    n, e = prob.n, float(_EPS)
+    n, e = prob.n, float(EPS)
     if prob.x0 is not None:  # objective "x0"
         x0 = prob.x0
         return float(x0 @ P @ x0) + 4 * (n + 2) * e * float(np.abs(x0) @ np.abs(P) @ np.abs(x0))

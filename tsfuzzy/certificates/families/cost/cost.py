@@ -80,6 +80,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ....lmi.direct import sym
 from ...._validation import check_choice, check_finite_array, check_vector
 from ....exceptions import ArgumentTypeError, ParameterError, ShapeError
 from ....ts.model import TSModel
@@ -90,7 +91,7 @@ from ...core.common import (Design, base_fields, check_gains, necessary_conditio
                      region_of_attraction, setup_for)
 from .build import Problem, bound as certified_value, search
 
-__all__ = ["certify_cost", "synthesize_cost", "check_cost", "from_api", "OBJECTIVES", "REFERENCE"]
+__all__ = ["certify_cost", "synthesize_cost", "check_cost", "OBJECTIVES", "REFERENCE"]
 
 #: the objectives of a guaranteed-cost certificate
 OBJECTIVES = ("x0", "trace", "worst")
@@ -101,9 +102,6 @@ X0_RANGE = (1e-100, 1e100)
 REFERENCE = ("K. Tanaka, H. O. Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 9 "
              "(guaranteed-cost / optimal fuzzy control)")
 
-
-def _sym(M):
-    return (M + M.T) / 2
 
 
 def check_cost(ts: TSModel, cost: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -130,7 +128,7 @@ def check_cost(ts: TSModel, cost: Any) -> tuple[np.ndarray, np.ndarray]:
             raise ShapeError(f"cost {name} must have shape ({size}, {size}) for this model, found {M.shape}")
         if not np.allclose(M, M.T, rtol=1e-12, atol=1e-300):
             raise ParameterError(f"cost {name} must be symmetric, got {M.tolist()}")
-        w = np.linalg.eigvalsh(_sym(M))
+        w = np.linalg.eigvalsh(sym(M))
         floor = 1e-12 * max(float(np.abs(w).max()), 1e-300)
         if name == "Q" and w.min() < -floor:
             raise ParameterError(f"cost Q must be positive semidefinite (Q >= 0); its smallest eigenvalue is "
@@ -138,7 +136,7 @@ def check_cost(ts: TSModel, cost: Any) -> tuple[np.ndarray, np.ndarray]:
         if name == "R" and not w.min() > floor:
             raise ParameterError(f"cost R must be positive definite (R > 0); its smallest eigenvalue is "
                                  f"{w.min():.4g}: R = {M.tolist()}")
-        out.append(_sym(M))
+        out.append(sym(M))
     return out[0], out[1]
 
 
@@ -344,24 +342,3 @@ def synthesize_cost(ts: TSModel, *, cost: tuple[ArrayLike, ArrayLike], x0: Array
     cert = _run(ts, None, cost, x0=x0, objective=objective, relaxation=relaxation, degree=degree, solver=solver,
                 tolerance=tolerance, scale=scale)
     return Design(gains=cert.gains if cert.verified else None, certificate=cert, ts=ts)
-
-
-def from_api(ts: TSModel, gains: ArrayLike | None, *, cost: Any, x0: Any, objective: Any, relaxation: str,
-             degree: int, solver: str, tolerance: float, scale: bool, others: dict) -> Certificate | Design:
-    """:func:`tsfuzzy.certify` / :func:`tsfuzzy.synthesize` with ``cost=`` (``gains`` None: synthesis).
-
-    ``others`` holds the entry's options that do not apply to a guaranteed-cost
-    certificate; any that is set is refused by name (not ignored).
-    """
-    if cost is None:
-        raise ParameterError(f"objective={objective!r} and x0 (in certify) apply with cost=(Q, R) only")
-    defaults = {"backend": ("auto", "cvxpy"), "explain": (True, False), "lyapunov": ("quadratic",)}
-    given = {k: v for k, v in others.items()
-             if v is not None and not (k in defaults and any(v is d or v == d for d in defaults[k]))}
-    if given:
-        raise ParameterError(f"{sorted(given)} do(es) not apply with cost=(Q, R) (the guaranteed-cost LMIs are "
-                             "solved with cvxpy, without decay rate, bounds, saturation or disturbance): leave "
-                             f"{', '.join(f'{k}={v!r}' for k, v in given.items())} out")
-    kw = dict(cost=cost, x0=x0, objective=objective, relaxation=relaxation, degree=degree, solver=solver,
-              tolerance=tolerance, scale=scale)
-    return synthesize_cost(ts, **kw) if gains is None else certify_cost(ts, gains, **kw)

@@ -39,12 +39,12 @@ disturbance (E), output bounds, saturation, cost, L2 gain.
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from ....lmi.direct import sym
 from ....exceptions import ParameterError
 from ....lmi.scaling import Scaling, candidate_scalings
 from ....lmi.solvers import cp, solve
@@ -56,7 +56,7 @@ from ...core.common import Design, check_gains, membership_scope, model_info, sc
 from .recheck import discrete_conditions, recheck_discrete
 from ...core.verify import project_psd
 
-__all__ = ["certify_discrete", "synthesize_discrete", "dispatch", "DISCRETE_RELAXATIONS", "discrete_conditions"]
+__all__ = ["certify_discrete", "synthesize_discrete", "DISCRETE_RELAXATIONS", "discrete_conditions"]
 
 #: The relaxations implemented for discrete-time models, with their references.
 DISCRETE_RELAXATIONS = {
@@ -105,9 +105,6 @@ def _recheck(prob: _Problem, K, P, Q, sigma, sc: Scaling | None = None):
                             mu=prob.mu, level=_level(prob, P), state_scale=None if sc is None else sc.state)
 
 
-def _sym(M):
-    return (M + M.T) / 2
-
 
 def _solve(prob: _Problem, sigma: float, sc: Scaling):
     """Solve at contraction ``sigma`` in the scaled states x = D x~, u = S u~; (outcome, t, K, P, Q), user units.
@@ -138,7 +135,7 @@ def _solve(prob: _Problem, sigma: float, sc: Scaling):
         return Z @ (As[i] - Bs[i] @ prob.gain(Ks, j))
 
     def lmi(top, low):
-        cons.append(_sym(cp.bmat([[top, low.T], [low, Z]])) >> t * I2)
+        cons.append(sym(cp.bmat([[top, low.T], [low, Z]])) >> t * I2)
 
     for i in range(r):
         lmi(sigma ** 2 * Z - (prob.s - 1) * slack if relaxed else sigma ** 2 * Z, closed(i, i))
@@ -149,12 +146,12 @@ def _solve(prob: _Problem, sigma: float, sc: Scaling):
         if prob.x0 is not None:
             x0 = prob.x0 / d
             rho = 100.0 * max(1.0, float(x0 @ x0))
-            cons.append(_sym(cp.bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], Z]])) >> 0)
+            cons.append(sym(cp.bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], Z]])) >> 0)
         elif prob.phi is not None:
             rho = 100.0 * max(1.0, float(prob.phi) ** 2 * float(np.max(1.0 / d ** 2)))
             cons.append(Z >> float(prob.phi) ** 2 * np.diag(1.0 / d ** 2))
         for M in Ms:  # [[X, M^T], [M, mu^2 I]] >= 0 is diag(D, S) [[X~, M~^T], [M~, mu^2 S^-2]] diag(D, S)
-            cons.append(_sym(cp.bmat([[Z, M.T], [M, prob.mu ** 2 * np.diag(1.0 / s ** 2)]])) >> t * np.eye(n + m))
+            cons.append(sym(cp.bmat([[Z, M.T], [M, prob.mu ** 2 * np.diag(1.0 / s ** 2)]])) >> t * np.eye(n + m))
     cons.append(Z << rho * np.eye(n))
     problem = cp.Problem(cp.Maximize(t), cons)
     outcome = solve(problem, prob.solver)
@@ -171,18 +168,18 @@ def _point(prob: _Problem, sc: Scaling, Zv, Sv, Ms):
     """(K, P, Q) in the user's coordinates from the solver's scaled values (P = D^-1 P~ D^-1, K = S K~ D^-1)."""
     n = Zv.shape[0]
     d, s = sc.state, sc.input
-    Zv = _sym(np.asarray(Zv, dtype=float))
+    Zv = sym(np.asarray(Zv, dtype=float))
     if prob.K is None:
-        Pt = _sym(np.linalg.inv(Zv))
+        Pt = sym(np.linalg.inv(Zv))
         Kt = np.array([np.asarray(M.value, dtype=float) @ Pt for M in Ms])
-        Qt = np.zeros((n, n)) if Sv is None else Pt @ _sym(np.asarray(Sv, dtype=float)) @ Pt
+        Qt = np.zeros((n, n)) if Sv is None else Pt @ sym(np.asarray(Sv, dtype=float)) @ Pt
         K = Kt * s[None, :, None] / d[None, None, :]
     else:
         Pt, K = Zv, prob.K
         Qt = np.zeros((n, n)) if Sv is None else np.asarray(Sv, dtype=float)
     unscale = 1.0 / (d[:, None] * d[None, :])
-    Q = np.zeros((n, n)) if Sv is None else project_psd(_sym(Qt) * unscale)
-    return K, _sym(Pt * unscale), Q
+    Q = np.zeros((n, n)) if Sv is None else project_psd(sym(Qt) * unscale)
+    return K, sym(Pt * unscale), Q
 
 
 @dataclass(frozen=True)
@@ -247,41 +244,6 @@ def _search(prob: _Problem, sigma, lower: float, scalings: list) -> _Attempt:
 
 
 #: The options of certify/synthesize the discrete-time entries take; any other must keep its default.
-_HANDLED = ("ts", "gains", "relaxation", "degree", "decay_rate", "tolerance", "solver", "backend", "scale",
-            "explain", "input_bound", "x0", "phi")
-
-
-def _is_default(value, default) -> bool:
-    if value is default:
-        return True
-    return isinstance(value, (str, bool, int, float)) and isinstance(default, (str, bool, int, float)) \
-        and type(value) is type(default) and value == default
-
-
-def dispatch(entry, values: dict):
-    """Run the discrete-time form of ``entry`` (:func:`tsfuzzy.certify` or :func:`tsfuzzy.synthesize`).
-
-    ``values`` are the entry's arguments (its ``locals()``); an option that has no discrete-time form here
-    and is not at its default is refused by name, so no requirement is silently dropped.
-
-    Raises
-    ------
-    ParameterError
-        Such an option, or an option :func:`certify_discrete` refuses.
-    """
-    params = inspect.signature(entry).parameters
-    options = {k: v for k, v in values.items() if k in params}
-    for name, value in options.items():
-        if name not in _HANDLED and not _is_default(value, params[name].default):
-            raise ParameterError(f"{name}={value!r} is not implemented for discrete-time models (dt="
-                                 f"{values['ts'].dt:g} s); leave it at its default "
-                                 f"{params[name].default!r}")
-    ts, relaxation = options.pop("ts"), options.pop("relaxation", "wtg1996")
-    if "gains" in params:
-        return certify_discrete(ts, options.pop("gains"), relaxation, **options)
-    return synthesize_discrete(ts, relaxation, **options)
-
-
 def _check(ts: TSModel, synthesis: bool, relaxation, options: dict) -> tuple[Any, float | str | None]:
     """Validate the options of a discrete-time entry: (Arguments, sigma, "max" or None)."""
     if ts.E is not None:

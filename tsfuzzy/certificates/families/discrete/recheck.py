@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.verify import check_negative
+from ...core.verify import EPS
 
 __all__ = ["discrete_conditions", "recheck_discrete"]
 
-_EPS = np.finfo(float).eps
 
 
 def discrete_conditions(As, Bs, K, P, Q, sigma: float, pairs, s: int, common: bool):
@@ -39,7 +39,7 @@ def discrete_conditions(As, Bs, K, P, Q, sigma: float, pairs, s: int, common: bo
         One gain for every rule: only the vertex conditions (convexity covers the rest).
     """
     r, n = As.shape[0], As.shape[1]
-    c = (4 * n + 2 * Bs.shape[2] + 8) * _EPS  # generous bound of the relative rounding of each product
+    c = (4 * n + 2 * Bs.shape[2] + 8) * EPS  # generous bound of the relative rounding of each product
     gain = (lambda j: K[0]) if K.shape[0] == 1 else (lambda j: K[j])
     absP = np.abs(P)
 
@@ -73,7 +73,7 @@ def _input_conditions(K, P, level: float, mu: float):
     n = P.shape[0]
     for j, Kj in enumerate(K):
         N = mu ** 2 * P / level - Kj.T @ Kj
-        err = (2 * n + 8) * _EPS * (mu ** 2 * np.abs(P) / level + np.abs(Kj).T @ np.abs(Kj))
+        err = (2 * n + 8) * EPS * (mu ** 2 * np.abs(P) / level + np.abs(Kj).T @ np.abs(Kj))
         out.append((f"input bound, gain {j + 1}: mu^2 P / (x0^T P x0) - K_j^T K_j > 0", N, err))
     return out
 

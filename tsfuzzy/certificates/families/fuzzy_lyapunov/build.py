@@ -1,4 +1,4 @@
-"""The cvxpy side of :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`: the LMIs in scaled states, and the search.
+"""The cvxpy side of :mod:`.fuzzy_lyapunov`: the LMIs in scaled states, and the search.
 
 Scaled coordinates (a congruence, so what is proved does not depend on it):
 x = D x~, u = Su u~; A~ = D^-1 A D, B~ = D^-1 B Su, K~ = Su^-1 K D. The
@@ -27,9 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from ....lmi.direct import sym
 from ....lmi.scaling import balance, candidate_scalings, identity
 from ....lmi.solvers import solve
-from .fuzzy_lyapunov import FuzzySolution, recheck_fuzzy, triples
+from .lmis import FuzzySolution, recheck_fuzzy, triples
 
 __all__ = ["search", "max_rate", "MUS", "VAR_MAX"]
 
@@ -38,9 +39,6 @@ MUS = tuple(float(v) for v in np.logspace(-3, 1, 9))
 #: the largest entry of M~, N~ (analysis) or Y, Z_j (synthesis) in the scaled problem
 VAR_MAX = 1e4
 
-
-def _sym(M):
-    return (M + M.T) / 2
 
 
 def _scaled(prob: dict, sc) -> tuple:
@@ -92,9 +90,9 @@ def _analysis(prob: dict, sc, phi: np.ndarray) -> dict:
         MG = M @ Gs
         off = _psum(P, count) + c * M - Gs.T @ N.T
         Q = cp.bmat([[c * Pphi - MG - MG.T, off], [off.T, c * (N + N.T)]])
-        cons.append(_sym(Q) << -t * np.eye(2 * n))
+        cons.append(sym(Q) << -t * np.eye(2 * n))
     cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
-    cons += [Pk >> t * np.eye(n) for Pk in P] + [_sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    cons += [Pk >> t * np.eye(n) for Pk in P] + [sym(Pk + R) >> t * np.eye(n) for Pk in P]
     cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(M) <= VAR_MAX, cp.abs(N) <= VAR_MAX, t <= 1]
     return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, M=M, N=N, t=t, phi=np.asarray(phi, float),
                 sc=sc, mu=None)
@@ -120,9 +118,9 @@ def _synthesis(prob: dict, sc, phi: np.ndarray, mu: float) -> dict:
         GY = sum(A[i] for i, _ in ij) @ Y - sum(Bz[j] @ Z[j] for j in range(len(Z)) if np.any(Bz[j]))
         off = _psum(P, count) - c * Y + mu * GY.T
         Q = cp.bmat([[c * Pphi + GY + GY.T, off], [off.T, -c * mu * (Y + Y.T)]])
-        cons.append(_sym(Q) << -t * np.eye(2 * n))
+        cons.append(sym(Q) << -t * np.eye(2 * n))
     cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
-    cons += [Pk >> t * np.eye(n) for Pk in P] + [_sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    cons += [Pk >> t * np.eye(n) for Pk in P] + [sym(Pk + R) >> t * np.eye(n) for Pk in P]
     cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(Y) <= VAR_MAX, t <= 1]
     cons += [cp.abs(Zj) <= VAR_MAX for Zj in Z]
     return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, Y=Y, Z=Z, t=t, phi=np.asarray(phi, float),
@@ -204,17 +202,17 @@ def _user(prob: dict, b: dict) -> FuzzySolution:
         Y = np.asarray(b["Y"].value, dtype=float)
         Yi = np.linalg.inv(Y)
         mu = float(b["mu"])
-        Pk = [_sym(Yi.T @ np.asarray(P.value, dtype=float) @ Yi) for P in b["P"]]
-        R = _sym(Yi.T @ np.asarray(b["R"].value, dtype=float) @ Yi)
+        Pk = [sym(Yi.T @ np.asarray(P.value, dtype=float) @ Yi) for P in b["P"]]
+        R = sym(Yi.T @ np.asarray(b["R"].value, dtype=float) @ Yi)
         M, N = -Yi.T, -mu * Yi.T
         Kt = np.array([np.asarray(Z.value, dtype=float) @ Yi for Z in b["Z"]])
         K = Kt * s[None, :, None] * Di[None, None, :]
     else:
         mu = None
-        Pk = [_sym(np.asarray(P.value, dtype=float)) for P in b["P"]]
-        R, M, N = _sym(np.asarray(b["R"].value, dtype=float)), b["M"].value, b["N"].value
+        Pk = [sym(np.asarray(P.value, dtype=float)) for P in b["P"]]
+        R, M, N = sym(np.asarray(b["R"].value, dtype=float)), b["M"].value, b["N"].value
         K = prob["K"]
-    return FuzzySolution(P=np.array([_sym(back(P)) for P in Pk]), R=_sym(back(R)), M=back(M), N=back(N),
+    return FuzzySolution(P=np.array([sym(back(P)) for P in Pk]), R=sym(back(R)), M=back(M), N=back(N),
                          K=np.asarray(K, dtype=float), phi=phi, mu=mu, t=float(b["t"].value))
 
 

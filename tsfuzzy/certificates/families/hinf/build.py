@@ -1,4 +1,4 @@
-"""The cvxpy side of :mod:`tsfuzzy.certificates.families.hinf.hinf`: the L2-gain LMIs in scaled coordinates, and the search.
+"""The cvxpy side of :mod:`.hinf`: the L2-gain LMIs in scaled coordinates, and the search.
 
 Scaled coordinates (a congruence, so what is proved does not depend on it):
 x = D x~, u = Su u~ (w and z are not scaled, so gamma is the same);
@@ -19,8 +19,9 @@ import numpy as np
 
 from ....lmi.scaling import balance, identity
 from ....lmi.solvers import solve
-from .hinf import HinfSolution, recheck_hinf
-from ..saturated.build import _sym, gain_terms
+from .lmis import HinfSolution, recheck_hinf
+from ....lmi.direct import sym
+from ...core.gain_terms import gain_terms
 
 __all__ = ["search", "polish", "DELTAS", "POLISH_POINTS", "X_MAX"]
 
@@ -54,12 +55,12 @@ def _build(prob: dict, sc, centered: bool) -> dict[str, Any]:
         Mj = Ms[0 if len(Ms) == 1 else j]
         AX = A[i] @ X - B[i] @ Mj
         Z = Cs @ X - Ds @ Mj
-        return _sym(cp.bmat([[AX + AX.T, E[i], Z.T],
+        return sym(cp.bmat([[AX + AX.T, E[i], Z.T],
                              [E[i].T, -gamma * np.eye(q), np.zeros((q, p))],
                              [Z, np.zeros((p, q)), -gamma * np.eye(p)]]))
 
     conds = rel.conditions(U, slacks, r, prob["pairs"], prob["max_active"], prob["degree"],
-                           lambda rows: _sym(cp.bmat(rows)))
+                           lambda rows: sym(cp.bmat(rows)))
     t: Any = cp.Variable(name="t") if centered else None
     cap = cp.Parameter(name="cap", value=1.0)
     strict: Any = t if centered else 1e-7
@@ -77,8 +78,8 @@ def _user(prob: dict, b: dict) -> HinfSolution:
     from scipy.linalg import block_diag
 
     d, s = b["sc"].state, b["sc"].input
-    X = _sym(np.asarray(b["X"].value, dtype=float)) * d[:, None] * d[None, :]
-    P = _sym(np.linalg.inv(X))
+    X = sym(np.asarray(b["X"].value, dtype=float)) * d[:, None] * d[None, :]
+    P = sym(np.linalg.inv(X))
     if prob["K"] is None:
         Ms = [np.asarray(M.value, dtype=float) * s[:, None] * d[None, :] for M in b["Ms"]]
         K = np.array([np.linalg.solve(X.T, Mj.T).T for Mj in Ms])
@@ -222,10 +223,10 @@ def stability_margin(prob: dict) -> tuple[float | None, str]:
 
     def U(i, j):
         AX = A[i] @ X - B[i] @ Ms[0 if len(Ms) == 1 else j]
-        return _sym(AX + AX.T)
+        return sym(AX + AX.T)
 
     conds = rel.conditions(U, slacks, r, prob["pairs"], prob["max_active"], prob["degree"],
-                           lambda rows: _sym(cp.bmat(rows)))
+                           lambda rows: sym(cp.bmat(rows)))
     t = cp.Variable(name="t")
     cons = [C << -t * np.eye(C.shape[0]) for _, C in conds]
     cons += [slacks[sp.name] >> 0 for sp in rel.slacks(r) if sp.psd]

@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from .formulation import build_center, recheck
-from .search import Point, _rho, _Session
+from .session import Point, _rho, _Session
 
 __all__ = ["analytic_center", "decay_centering", "with_congruence"]
 

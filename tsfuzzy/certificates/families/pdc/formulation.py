@@ -37,11 +37,11 @@ import numpy as np
 
 from ....exceptions import ParameterError
 from ...._lazy import LazyModule
-from ....lmi.direct import Slot, VarSpec, bmat_any, solve_direct, transpose
-from ....lmi.relaxations import Relaxation
+from ....lmi.direct import Slot, VarSpec, bmat_any, solve_direct, sym, transpose
 from ....lmi.solvers import solve
 from ....lmi.scaling import Scaling, balance
 from ...core.congruence import synthesis_congruence_margins
+from ...core.problem import Setup
 from ...core.verify import check_negative, definiteness_margin, project_psd, rounding_error
 
 if TYPE_CHECKING:
@@ -51,41 +51,6 @@ else:
 
 __all__ = ["Setup", "blocks", "build_problem", "build_center", "user_solution", "recheck"]
 
-
-@dataclass(frozen=True, eq=False)
-class Setup:
-    """Everything an LMI problem needs, in the user's coordinates."""
-
-    As: np.ndarray
-    Bs: np.ndarray
-    K: np.ndarray | None  # (rK, m, n) for analysis, None for synthesis
-    common_gain: bool
-    pairs: tuple
-    max_active: int
-    relaxation: Relaxation
-    degree: int
-    E: np.ndarray | None = None  # (r, n, q): one disturbance matrix per rule
-    W: np.ndarray | None = None  # effective ellipsoid weight diag (q,)
-
-    @property
-    def r(self):
-        return len(self.As)
-
-    @property
-    def n(self):
-        return self.As.shape[1]
-
-    @property
-    def analysis(self):
-        return self.K is not None
-
-    @property
-    def ellipsoid(self):
-        return self.E is not None
-
-
-def _sym(M):
-    return (M + transpose(M)) / 2
 
 
 def _weight(setup: Setup) -> np.ndarray:
@@ -162,18 +127,18 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
     core_all = _all_cores(setup, As, Bs, K, V, Ms, rate_all) if G is None else None
     if core_all is not None:
         if not setup.ellipsoid:
-            sym_all = _sym(core_all)
+            sym_all = sym(core_all)
             return lambda i, j: sym_all[i, jj(j)]
         core = lambda i, j, rate: core_all[i, jj(j)]  # noqa: E731  (rate = alpha, as core_all was formed)
 
     if not setup.ellipsoid:
-        return lambda i, j: _sym(core(i, j, 2 * alpha))
+        return lambda i, j: sym(core(i, j, 2 * alpha))
     Winv2 = np.diag(1.0 / _weight(setup)**2)
 
     def U(i, j):
         top = core(i, j, alpha)
         cross = (V @ E[i]) if setup.analysis else E[i]
-        return _sym(bmat([[top, cross], [transpose(cross), -alpha * Winv2]]))
+        return sym(bmat([[top, cross], [transpose(cross), -alpha * Winv2]]))
 
     return U
 
@@ -283,16 +248,16 @@ def _bound_parts(V, Ms, d, s, I, bmat, *, output_bound, input_bound, x0, phi, le
         c_out, lam = output_bound
         co = np.atleast_2d(np.asarray(c_out, dtype=float)) * d[None, :]
         Vc = V @ co.T
-        psd.append(_sym(bmat([[V, Vc], [transpose(Vc), np.eye(co.shape[0]) * float(lam) ** 2]])))
+        psd.append(sym(bmat([[V, Vc], [transpose(Vc), np.eye(co.shape[0]) * float(lam) ** 2]])))
     if input_bound is not None or output_bound is not None:
         L = float(level)
         mu = None if input_bound is None else float(input_bound) / s  # u = s u~ (scalar input scaling)
         if mu is not None:
             for Mj in Ms:
-                psd.append(_sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2 / L)]])))
+                psd.append(sym(bmat([[V, transpose(Mj)], [Mj, np.diag(mu**2 / L)]])))
         if x0 is not None:
             x0s = (np.asarray(x0, dtype=float) / d).reshape(-1, 1)
-            psd.append(_sym(bmat([[L * np.eye(1), x0s.T], [x0s, V]])))
+            psd.append(sym(bmat([[L * np.eye(1), x0s.T], [x0s, V]])))
         elif phi is not None:
             # ||x0|| <= phi implies ||x0~|| <= phi / min(d); X~ >= that^2 I puts the ball in the ellipsoid
             psd.append(V - (float(phi) / float(np.min(d))) ** 2 * I)
@@ -325,7 +290,7 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
     U = blocks(scaled_setup, As, Bs, K, E, V, Ms, alpha, bmat, G=G)
     psd = [S for spec in setup.relaxation.slacks(r) if spec.psd for S in [slacks[spec.name]]]
     conds = setup.relaxation.conditions(U, slacks, r, setup.pairs, setup.max_active, setup.degree,
-                                        lambda rows: _sym(bmat(rows)))
+                                        lambda rows: sym(bmat(rows)))
     if not setup.ellipsoid:
         rho = 1.0
         if x0 is not None:
@@ -358,12 +323,12 @@ def _parts(setup, scaling, rules, E, V, Ms, slacks, t, gamma, alpha, bmat, *, ou
             objective = -t
         if setup.analysis:
             g = _gamma_unit(setup, scaling, output)  # gamma / g and c~ / sqrt(g): both of order 1
-            psd.append(_sym(bmat([[gamma * np.eye(1) * (1.0 / g), c / np.sqrt(g)], [c.T / np.sqrt(g), V]])))
+            psd.append(sym(bmat([[gamma * np.eye(1) * (1.0 / g), c / np.sqrt(g)], [c.T / np.sqrt(g), V]])))
             if cap is None:
                 objective = gamma * (1.0 / g)
         else:
             cV = c @ V
-            psd.append(_sym(bmat([[gamma * np.eye(1), cV], [transpose(cV), V]])))
+            psd.append(sym(bmat([[gamma * np.eye(1), cV], [transpose(cV), V]])))
     if not setup.analysis:
         psd += _bound_parts(V, Ms, d, s, I, bmat, output_bound=output_bound, input_bound=input_bound, x0=x0,
                             phi=phi, level=level)

@@ -16,19 +16,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ....lmi.direct import sym
 from ...._lazy import LazyModule
+from ...core.gain_terms import gain_terms
 from .compiled import applies, build_compiled
+from .lmis import SaturatedSolution
 
 if TYPE_CHECKING:
     import cvxpy as cp
 else:
     cp = LazyModule("cvxpy")  # imported on first use (import tsfuzzy stays fast)
 
-__all__ = ["build", "user_point", "gain_terms"]
+__all__ = ["build", "user_point"]
 
-
-def _sym(M):
-    return (M + M.T) / 2
 
 
 @dataclass
@@ -55,18 +55,6 @@ class _Vars:
     @property
     def q(self) -> int:
         return 0 if self.E is None else self.E.shape[2]
-
-
-def gain_terms(prob, X, d, s) -> list:
-    """M~_j of the scaled LMIs: variables (synthesis; one per rule, or one common gain), or K~_j X~ (analysis).
-
-    K~_j = Su^-1 K_j D for x = D x~, u = Su u~ (so that K~_j X~ is the congruence of K_j X).
-    """
-    n, m, r = prob["n"], prob["m"], prob["r"]
-    if prob["K"] is None:
-        return [cp.Variable((m, n), name=f"M{j}") for j in range(1 if prob["common"] else r)]
-    Kt = prob["K"] / s[None, :, None] * d[None, None, :]
-    return [Kt[j] @ X for j in range(Kt.shape[0])]
 
 
 def _variables(prob, centered: bool) -> _Vars:
@@ -126,11 +114,11 @@ def _rule_lmis(prob, v: _Vars, strict) -> tuple[list, list]:
                 row.append(np.zeros((m, q)))
             rows[0].append(E[i])
             rows.append([E[i].T] + ([np.zeros((q, m))] if sat else []) + [-cp.diag(v.beta)])
-        return _sym(cp.bmat(rows))
+        return sym(cp.bmat(rows))
 
     rel = prob["relaxation"]
     conds = rel.conditions(U, v.slacks, r, prob["pairs"], prob["max_active"], prob["degree"],
-                           lambda rows: _sym(cp.bmat(rows)))
+                           lambda rows: sym(cp.bmat(rows)))
     return ([C << -strict * np.eye(C.shape[0]) for _, C in conds],
             [v.slacks[sp.name] >> 0 for sp in rel.slacks(r) if sp.psd])
 
@@ -148,7 +136,7 @@ def _set_constraints(prob, v: _Vars, centered: bool) -> list:
         for Mj, Zj in zip(v.Ms, v.Zs):
             for l in range(m):
                 k = (Mj - Zj)[l:l + 1, :]
-                cons.append(_sym(cp.bmat([[X, k.T], [k, cp.reshape(mu * u0[l] ** 2, (1, 1), order="C")]]))
+                cons.append(sym(cp.bmat([[X, k.T], [k, cp.reshape(mu * u0[l] ** 2, (1, 1), order="C")]]))
                             >> t * np.eye(n + 1))
         cons.append(v.S >= (v.t if centered else 1e-9))
     for k, b in prob["box"]:
@@ -171,7 +159,7 @@ def _gain_bound_lmis(prob, v: _Vars, X0, kappa) -> list:
     """
     d, n, m = v.d, prob["n"], prob["m"]
     C = X0 / d[:, None] * d[None, :]                       # D^-1 X0 D
-    Q = _sym((X0 @ X0) / d[:, None] / d[None, :])          # D^-1 X0^2 D^-1
+    Q = sym((X0 @ X0) / d[:, None] / d[None, :])          # D^-1 X0^2 D^-1
     L0 = np.diag(Q)
     w = 1.0 / np.sqrt(np.where(L0 > 0, L0, 1.0)) if GAIN_EQUILIBRATE else np.ones(n)
     Su = np.diag(v.s)
@@ -179,7 +167,7 @@ def _gain_bound_lmis(prob, v: _Vars, X0, kappa) -> list:
     for Mj in v.Ms:
         L = (w[:, None] * C) @ v.X @ np.diag(w) + np.diag(w) @ v.X @ (w[:, None] * C).T - w[:, None] * Q * w[None, :]
         SM = (Su @ Mj) @ np.diag(w) / float(kappa)
-        cons.append(_sym(cp.bmat([[L, SM.T], [SM, np.eye(m)]])) >> 0)
+        cons.append(sym(cp.bmat([[L, SM.T], [SM, np.eye(m)]])) >> 0)
     return cons
 
 
@@ -191,7 +179,7 @@ def _objective_expr(prob, v: _Vars):
     def extent_in(c):  # gamma >= c^T X c, c normalized
         c = c / np.linalg.norm(c) if prob.get("normalized", True) else c
         gamma = cp.Variable(name="gamma")
-        return gamma, "gamma", [_sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), c @ v.X],
+        return gamma, "gamma", [sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), c @ v.X],
                                               [(c @ v.X).T, v.X]])) >> 0]
 
     shp = prob["shape"]
@@ -202,7 +190,7 @@ def _objective_expr(prob, v: _Vars):
         dv = (shp[1] / v.d)[:, None]
         dv = dv / np.linalg.norm(dv)
         gamma = cp.Variable(name="gamma")
-        return gamma, "gamma", [_sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), dv.T], [dv, v.X]])) >> 0]
+        return gamma, "gamma", [sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), dv.T], [dv, v.X]])) >> 0]
     if shp is not None:
         bt = cp.Variable(name="beta_shape")
         X0 = shp[1] / v.d[:, None] / v.d[None, :]
@@ -236,12 +224,11 @@ def build(prob, centered: bool, with_gain=None, eps: float = 1e-7):
 
 def user_point(prob, b, alpha):
     """The solved point in user coordinates (a :class:`SaturatedSolution`)."""
-    from .saturation import SaturatedSolution
 
     sc = prob["scaling"]
     d, s = sc.state, sc.input
     Xs = np.asarray(b["X"].value, dtype=float)
-    X = _sym(Xs) * d[:, None] * d[None, :]
+    X = sym(Xs) * d[:, None] * d[None, :]
     P = np.linalg.inv(X)
     P = (P + P.T) / 2
     if prob["K"] is None:

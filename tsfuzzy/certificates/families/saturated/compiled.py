@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ....lmi.direct import sym
 from ...._lazy import LazyModule
 from ....parallel import compiled
 
@@ -61,9 +62,6 @@ def applies(prob, with_gain) -> bool:
     return (_ON.get() and prob["K"] is not None and with_gain is None and prob["E"] is not None
             and prob["x0"] is None and prob["kappa"] is None)
 
-
-def _sym(M):
-    return (M + M.T) / 2
 
 
 def _key(prob, centered: bool, eps: float) -> str:
@@ -125,11 +123,11 @@ def _problem(prob, centered: bool, eps: float) -> dict:
             row.append(np.zeros((m, q)))
         rows[0].append(par["E"][i])
         rows.append([par["E"][i].T] + ([np.zeros((q, m))] if sat else []) + [-cp.diag(beta)])
-        return _sym(cp.bmat(rows))
+        return sym(cp.bmat(rows))
 
     strict: Any = t if centered else eps
     conds = rel.conditions(U, slacks, r, prob["pairs"], prob["max_active"], prob["degree"],
-                           lambda rows: _sym(cp.bmat(rows)))
+                           lambda rows: sym(cp.bmat(rows)))
     cons = [C << -strict * np.eye(C.shape[0]) for _, C in conds]
     cons += [cp.norm(Z, "fro") <= par["gscale"] for Z in Zs]
     cons += [slacks[sp.name] >> 0 for sp in rel.slacks(r) if sp.psd]
@@ -139,14 +137,14 @@ def _problem(prob, centered: bool, eps: float) -> dict:
         for j, Zj in enumerate(Zs):
             for l in range(m):
                 k = par["Kt"][j][l:l + 1, :] @ X - Zj[l:l + 1, :]
-                cons.append(_sym(cp.bmat([[X, k.T], [k, par["u0sq"][l]]])) >> tt * np.eye(n + 1))
+                cons.append(sym(cp.bmat([[X, k.T], [k, par["u0sq"][l]]])) >> tt * np.eye(n + 1))
         cons.append(S >= (t if centered else 1e-9))
     for (k, _), p in zip(prob["box"], par["box"]):
         cons.append(p[0, 0] - X[k, k] >= tt)
     cons += [beta >= 0, cp.sum(beta) <= alpha]
     gamma = cp.Variable(name="gamma")
     cX = par["c"] @ X
-    cons.append(_sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), cX], [cX.T, X]])) >> 0)
+    cons.append(sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), cX], [cX.T, X]])) >> 0)
     problem = cp.Problem(cp.Maximize(t), cons + [gamma <= cap]) if centered else cp.Problem(cp.Minimize(gamma), cons)
     Ms = [par["Kt"][j] @ X for j in range(nk)]
     b = dict(problem=problem, X=X, Ms=Ms, Zs=Zs, S=S, beta=beta, slacks=slacks, t=t, f=gamma,

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..pdc.diagnosis import _HEADROOM, Explanation, _margin_text, _round_out, _safe
+from ...core.diagnosis import _HEADROOM, Explanation, _margin_text, _round_out, _safe
 
 __all__ = ["explain_saturated", "MAX_SATURATED_CALLS"]
 

@@ -1,0 +1,47 @@
+"""The fuzzy-Lyapunov family: V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k (:mod:`.fuzzy_lyapunov`).
+
+Not re-checkable from a file: its LMIs hold only where the membership rates
+stay within phi, a bound sampled on the memberships, which the file does not
+hold (``Family.unchecked``).
+"""
+
+from __future__ import annotations
+
+from ....exceptions import ParameterError
+from ...core.family import Family, Request
+from .fuzzy_lyapunov import REFERENCE, certify_fuzzy, synthesize_fuzzy
+
+__all__ = ["FAMILY"]
+
+_OPTIONS = ("membership_rate", "solver", "tolerance", "scale")
+
+
+def _options(req: Request) -> dict:
+    lyap = req.get("lyapunov", "quadratic")
+    if not isinstance(lyap, str) or lyap.lower() not in ("quadratic", "fuzzy"):
+        raise ParameterError(f'lyapunov must be "quadratic" (the default) or "fuzzy", got {lyap!r}')
+    if lyap.lower() == "quadratic":
+        raise ParameterError(f"membership_rate={req['membership_rate']!r} applies to lyapunov='fuzzy' only (a "
+                             "quadratic V has no membership rates); leave it out or set lyapunov='fuzzy'")
+    return req.pick(_OPTIONS)
+
+
+def _certify(req: Request):
+    return certify_fuzzy(req.ts, req.gains, **_options(req))
+
+
+def _synthesize(req: Request):
+    return synthesize_fuzzy(req.ts, **_options(req))
+
+
+FAMILY = Family(
+    name="fuzzy-lyapunov", title="the fuzzy Lyapunov function", trigger="lyapunov='fuzzy'",
+    takes=dict({k: None for k in _OPTIONS + ("lyapunov",)}, relaxation=("wtg1996",), degree=(1,),
+               backend=("auto", "cvxpy"), explain=(True, False)),
+    why_not="it certifies stability with the triple-sum conditions, solved through cvxpy; no other relaxation, "
+            "decay rate, saturation, input or output bound, cost or L2 gain",
+    applies=lambda req: req.get("lyapunov", "quadratic") != "quadratic" or req.get("membership_rate") is not None,
+    certify=_certify, synthesize=_synthesize,
+    unchecked="its LMIs hold only where |dh_k/dt| <= phi_k, a bound tsfuzzy sampled on the memberships, which a "
+              "file does not hold; re-run certify with the model",
+    reference=REFERENCE)
