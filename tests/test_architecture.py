@@ -129,21 +129,32 @@ def test_no_cycle_between_stages():
         if src and dst and src != dst:
             graph.setdefault(src, set()).add(dst)
     known = {(_stage(m), _stage(t)) for kind, m, t in KNOWN if kind == "upward"}
-    cut = {s: {d for d in ds if (s, d) not in known} for s, ds in graph.items()}
+    cycle = _cycle({s: {d for d in ds if (s, d) not in known} for s, ds in graph.items()})
+    assert cycle is None, "import cycle: " + " -> ".join(cycle or ())
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of the directed graph (its nodes in order, the first repeated last), or None (depth-first)."""
     state: dict[str, int] = {}
 
     def visit(node, trail):
         state[node] = 1
-        for nxt in sorted(cut.get(node, ())):
+        for nxt in sorted(graph.get(node, ())):
             if state.get(nxt) == 1:
-                pytest.fail("import cycle: " + " -> ".join(trail + [node, nxt]))
+                return trail + [node, nxt]
             if nxt not in state:
-                visit(nxt, trail + [node])
+                found = visit(nxt, trail + [node])
+                if found:
+                    return found
         state[node] = 2
+        return None
 
-    for node in sorted(cut):
+    for node in sorted(graph):
         if node not in state:
-            visit(node, [])
+            found = visit(node, [])
+            if found:
+                return found
+    return None
 
 
 def test_no_upward_or_private_import():
@@ -215,21 +226,8 @@ def _place(module: str) -> str:
 
 def test_no_import_cycle_inside_certificates():
     """Between the modules of certificates/ (lazy imports count): no cycle, and so no workaround for one."""
-    graph = _cert_module_edges()
-    state: dict[str, int] = {}
-
-    def visit(node, trail):
-        state[node] = 1
-        for nxt in sorted(graph[node]):
-            if state.get(nxt) == 1:
-                pytest.fail("import cycle in certificates/: " + " -> ".join(trail + [node, nxt]))
-            if nxt not in state:
-                visit(nxt, trail + [node])
-        state[node] = 2
-
-    for node in sorted(graph):
-        if node not in state:
-            visit(node, [])
+    cycle = _cycle(_cert_module_edges())
+    assert cycle is None, "import cycle in certificates/: " + " -> ".join(cycle or ())
 
 
 def test_a_family_imports_core_and_lmi_only():
