@@ -28,8 +28,8 @@ import numpy as np
 from ....lmi.direct import sym
 from ....lmi.scaling import Scaling, candidate_scalings
 from ....lmi.solvers import solve
-from ...core.verify import check_negative, definiteness_margin, project_psd, rounding_error
-from ...core.verify import EPS
+from ...core.search import CLEAR, first_clear_pass, record
+from ...core.verify import EPS, check_negative, definiteness_margin, project_psd, rounding_error
 
 __all__ = ["Problem", "search", "bound", "recheck_cost", "scalings", "iterated_balance", "weight_scaling", "DELTAS",
            "FREE_CAP", "BRACKET"]
@@ -273,8 +273,7 @@ def _interior(center, cap, prob, out) -> bool:
     """Solve the centering problem at ``cap``: True when it has a strictly feasible point (t > 0)."""
     center["cap"].value = cap
     o = solve(center["problem"], prob.solver)
-    out["seconds"] += o.seconds
-    out.update(group=o.group, solver_status=o.solver_status)
+    record(out, o)
     return bool(o.has_solution and center["t"].value is not None and center["t"].value > 0)
 
 
@@ -318,8 +317,7 @@ def _centered_points(prob, sc, K, out):
     """
     step1 = _build(prob, sc, K, False)
     o = solve(step1["problem"], prob.solver)
-    out["seconds"] += o.seconds
-    out.update(group=o.group, solver_status=o.solver_status)
+    record(out, o)
     out.setdefault("step1", []).append((sc.method, o.group, o.solver_status))
     fstar = None
     if o.group in ("solution", "inaccurate") and step1["f"].value is not None:
@@ -341,17 +339,14 @@ def _centered_points(prob, sc, K, out):
 
 def _analysis(prob, sc, K, tolerance, out):
     """The first re-checked analysis point for gains K with margin >= 10 tol, else the first pass, else None."""
-    keep = None
-    for P, Kc, slacks in _centered_points(prob, sc, K, out):
-        passed, worst, rows = recheck_cost(prob, sc, P, Kc, slacks, tolerance)
-        out.update(last=(P, Kc), worst=worst, rows=rows)
-        if passed:
-            found = dict(P=P, K=Kc, slacks=slacks, worst=worst, rows=rows, scaling=sc, t=out.get("t"),
-                         step1_failed=out.get("step1_failed"), bracket=out.get("bracket"))
-            if worst >= 10 * tolerance:
-                return found
-            keep = keep or found
-    return keep
+    def points():
+        for P, Kc, slacks in _centered_points(prob, sc, K, out):
+            passed, worst, rows = recheck_cost(prob, sc, P, Kc, slacks, tolerance)
+            out.update(last=(P, Kc), worst=worst, rows=rows)
+            yield dict(P=P, K=Kc, slacks=slacks, worst=worst, rows=rows, scaling=sc, t=out.get("t"),
+                       step1_failed=out.get("step1_failed"), bracket=out.get("bracket")) if passed else None
+
+    return first_clear_pass(points(), lambda found: found["worst"], tolerance)
 
 
 def search(prob: Problem, K: np.ndarray | None, tolerance: float, scale: bool) -> dict:
@@ -380,8 +375,8 @@ def search(prob: Problem, K: np.ndarray | None, tolerance: float, scale: bool) -
                 got = _analysis(prob, sc, Ks, tolerance, out)
                 if got is None:
                     continue
-                clear = got["worst"] >= 10 * tolerance
-                if found is None or (not clear, bound(prob, got["P"])) < (found["worst"] < 10 * tolerance,
+                clear = got["worst"] >= CLEAR * tolerance
+                if found is None or (not clear, bound(prob, got["P"])) < (found["worst"] < CLEAR * tolerance,
                                                                           bound(prob, found["P"])):
                     found = got
                 # done when the analysis of these gains is clear and close to the synthesis point's own bound
@@ -389,7 +384,7 @@ def search(prob: Problem, K: np.ndarray | None, tolerance: float, scale: bool) -
                     break
         if found is None:
             continue
-        key = (found["worst"] < 10 * tolerance, bound(prob, found["P"]))
+        key = (found["worst"] < CLEAR * tolerance, bound(prob, found["P"]))
         if best is None or key < best[0]:
             best = (key, found)
     if best is not None:

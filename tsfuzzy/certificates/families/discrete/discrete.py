@@ -54,6 +54,7 @@ from ...core.arguments import check_arguments
 from ...core.certificate import Certificate
 from ...core.common import Design, check_gains, membership_scope, model_info, scope_of, start_level
 from .recheck import discrete_conditions, recheck_discrete
+from ...core.search import refine
 from ...core.verify import project_psd
 
 __all__ = ["certify_discrete", "synthesize_discrete", "DISCRETE_RELAXATIONS", "discrete_conditions"]
@@ -225,25 +226,22 @@ def _search(prob: _Problem, sigma, lower: float, scalings: list) -> _Attempt:
     """One solve at a fixed sigma, or for "max" a bisection on sigma in [lower, 1] (the best that re-checks)."""
     if sigma != "max":
         return _attempt(prob, float(sigma), scalings)
-    best = _attempt(prob, 1.0, scalings)
-    if not best.passed:
-        return best
-    lo, hi = lower, 1.0
-    seconds = best.seconds
-    for _ in range(22):
-        if hi - lo < 1e-6 * max(hi, 1e-3):
-            break
-        mid = (lo + hi) / 2
-        trial = _attempt(prob, mid, scalings)
-        seconds += trial.seconds
+    best = [_attempt(prob, 1.0, scalings)]
+    if not best[0].passed:
+        return best[0]
+    seconds = [best[0].seconds]
+
+    def passes(sigma: float) -> bool:
+        trial = _attempt(prob, sigma, scalings)
+        seconds[0] += trial.seconds
         if trial.passed:
-            best, hi = trial, mid
-        else:
-            lo = mid
-    return replace(best, seconds=seconds)
+            best[0] = trial
+        return trial.passed
+
+    refine(passes, 1.0, lower, steps=22, done=lambda good, bad: good - bad < 1e-6 * max(good, 1e-3))
+    return replace(best[0], seconds=seconds[0])
 
 
-#: The options of certify/synthesize the discrete-time entries take; any other must keep its default.
 def _check(ts: TSModel, synthesis: bool, relaxation, options: dict) -> tuple[Any, float | str | None]:
     """Validate the options of a discrete-time entry: (Arguments, sigma, "max" or None)."""
     if ts.E is not None:

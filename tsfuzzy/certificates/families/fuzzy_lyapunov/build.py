@@ -22,14 +22,13 @@ constant part (the sum of the G_ij, or of the A_i and B_i) summed first.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ....lmi.direct import sym
-from ....lmi.scaling import balance, candidate_scalings, identity
 from ....lmi.solvers import solve
+from ...core.search import record, refine, rule_scalings, widen
 from .lmis import FuzzySolution, recheck_fuzzy, triples
 
 __all__ = ["search", "max_rate", "MUS", "VAR_MAX"]
@@ -218,25 +217,14 @@ def _user(prob: dict, b: dict) -> FuzzySolution:
 
 def _scalings(prob: dict) -> list:
     """Given gains: the balancing of the closed loops first, then of the rules, then none; synthesis: the
-    candidate scalings of :func:`tsfuzzy.lmi.scaling.candidate_scalings`."""
-    n, m = prob["n"], prob["m"]
-    if not prob["scale"]:
-        return [identity(n, m)]
-    if prob["K"] is None:
-        return list(candidate_scalings(prob["A"], prob["B"]))
-    G = np.array([A - B @ Kj for A, B in zip(prob["A"], prob["B"]) for Kj in prob["K"]])
-    out = [replace(balance(G, prob["B"]), method="closed-loop balance (given gains)")]
-    for sc in (balance(prob["A"], prob["B"]), identity(n, m)):
-        if not any(sc.same_as(o) for o in out):
-            out.append(sc)
-    return out
+    candidate scalings of :func:`tsfuzzy.lmi.scaling.candidate_scalings` (:func:`.core.search.rule_scalings`)."""
+    return rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"], synthesis="candidates")
 
 
 def _attempt(prob: dict, built: dict, tolerance: float, out: dict) -> FuzzySolution | None:
     """Solve ``built`` as parametrized now; the re-checked point in user coordinates when it passes."""
     o = _solve(prob, built)
-    out["seconds"] += o.seconds
-    out.update(group=o.group, solver_status=o.solver_status)
+    record(out, o)
     if o.group not in ("solution", "inaccurate") or built["t"].value is None:
         out["infeasible"] += o.group == "infeasible"
         return None
@@ -299,27 +287,20 @@ def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4,
         return res
 
     tried: list[tuple[float, dict]] = []  # (phi, result), in the order tried
-    p = 1.0
-    tried.append((p, run(p)))
-    up = tried[0][1]["found"] is not None
-    while (p < hi) if up else (p > lo):
-        p = min(4 * p, hi) if up else max(p / 4, lo)
+
+    def passes(p: float) -> bool:
         tried.append((p, run(p)))
-        if (tried[-1][1]["found"] is not None) != up:
-            break
+        return tried[-1][1]["found"] is not None
+
+    up = passes(1.0)
+    widen(passes, 1.0, 4.0, hi if up else lo, upward=up)
     good = [(q, res) for q, res in tried if res["found"] is not None]
     bad = [q for q, res in tried if res["found"] is None]
     if not good:
         return dict(tried[-1][1], phi_max=None, phi_fail=min(bad), seconds=seconds[0])
     g, res_good = max(good, key=lambda item: item[0])
     b = min((q for q in bad if q > g), default=None)
-    for _ in range(steps if b is not None else 0):
-        if b is None or b / g < 1.01:
-            break
-        mid = float(np.sqrt(g * b))
-        res = run(mid)
-        if res["found"] is not None:
-            g, res_good = mid, res
-        else:
-            b = mid
+    if b is not None:
+        g, b = refine(passes, g, b, steps=steps, done=lambda good, bad: bad / good < 1.01, geometric=True)
+        res_good = next(res for q, res in reversed(tried) if q == g and res["found"] is not None)
     return dict(res_good, phi_max=g, phi_fail=b, seconds=seconds[0])

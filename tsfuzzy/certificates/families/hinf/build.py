@@ -12,7 +12,6 @@ points nearest the pass are certified again with K fixed (:func:`polish`).
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,6 +21,7 @@ from ....lmi.solvers import solve
 from .lmis import HinfSolution, recheck_hinf
 from ....lmi.direct import sym
 from ...core.gain_terms import gain_terms
+from ...core.search import CLEAR, first_clear_pass, record, rule_scalings
 
 __all__ = ["search", "polish", "DELTAS", "POLISH_POINTS", "X_MAX"]
 
@@ -96,43 +96,31 @@ def _user(prob: dict, b: dict) -> HinfSolution:
 def _centered(prob: dict, center: dict, gstar: float, tolerance: float, out: dict,
               deltas: tuple = DELTAS) -> dict | None:
     """The most interior point with gamma <= (1 + delta) gamma*, per delta; the first clear pass, else any pass."""
-    keep = None
-    for delta in deltas:
-        center["cap"].value = float(gstar + delta * max(abs(gstar), 1e-9))
-        o = solve(center["problem"], prob["solver"])
-        out["seconds"] += o.seconds
-        out.update(group=o.group, solver_status=o.solver_status)
-        if not o.has_solution or center["X"].value is None:
-            continue
-        try:
-            sol = _user(prob, center)
-        except np.linalg.LinAlgError:
-            continue
-        passed, worst, rows = recheck_hinf(prob, sol, tolerance, center["sc"].state)
-        out.update(last=sol, worst=worst, rows=rows)
-        out.setdefault("points", []).append((sol, worst))
-        if passed:
-            found = dict(solution=sol, worst=worst, rows=rows, gstar=gstar, scaling=center["sc"])
-            if worst >= 10 * tolerance:
-                return found
-            keep = keep or found
-    return keep
+    def points():
+        for delta in deltas:
+            center["cap"].value = float(gstar + delta * max(abs(gstar), 1e-9))
+            o = solve(center["problem"], prob["solver"])
+            record(out, o)
+            if not o.has_solution or center["X"].value is None:
+                yield None
+                continue
+            try:
+                sol = _user(prob, center)
+            except np.linalg.LinAlgError:
+                yield None
+                continue
+            passed, worst, rows = recheck_hinf(prob, sol, tolerance, center["sc"].state)
+            out.update(last=sol, worst=worst, rows=rows)
+            out.setdefault("points", []).append((sol, worst))
+            yield dict(solution=sol, worst=worst, rows=rows, gstar=gstar, scaling=center["sc"]) if passed else None
+
+    return first_clear_pass(points(), lambda found: found["worst"], tolerance)
 
 
 def _scalings(prob: dict) -> list:
     """The state scalings tried in turn: with gains given, the balancing of the closed loops A_i - B_i K_j
-    first (their fast modes, not the plant's, set P's conditioning); then that of the rules; then none."""
-    n, m = prob["n"], prob["m"]
-    if not prob["scale"]:
-        return [identity(n, m)]
-    out = []
-    if prob["K"] is not None:
-        G = np.array([A - B @ Kj for A, B in zip(prob["A"], prob["B"]) for Kj in prob["K"]])
-        out.append(replace(balance(G, prob["B"]), method="closed-loop balance (given gains)"))
-    for sc in (balance(prob["A"], prob["B"]), identity(n, m)):
-        if not any(sc.same_as(o) for o in out):
-            out.append(sc)
-    return out
+    first; then that of the rules; then none (:func:`.core.search.rule_scalings`)."""
+    return rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"], synthesis="balance")
 
 
 def search(prob: dict, tolerance: float, scalings: list | None = None, deltas: tuple = DELTAS) -> dict:
@@ -145,8 +133,7 @@ def search(prob: dict, tolerance: float, scalings: list | None = None, deltas: t
     for sc in scalings:
         step1 = _build(prob, sc, False)
         o = solve(step1["problem"], prob["solver"])
-        out["seconds"] += o.seconds
-        out.update(group=o.group, solver_status=o.solver_status)
+        record(out, o)
         if o.group == "infeasible":
             infeasible += 1
             continue
@@ -179,7 +166,7 @@ def polish(prob: dict, res: dict, tolerance: float) -> dict:
     """
     found = res["found"]
     best = np.inf if found is None else found["solution"].gamma
-    floor = 10 * tolerance if found is None else found["worst"]  # never a thinner margin than the synthesis'
+    floor = CLEAR * tolerance if found is None else found["worst"]  # never a thinner margin than the synthesis'
     # the points nearest the pass (a point whose own re-check is hopeless, worst <= 0, has gains too large to
     # certify either way): at most POLISH_POINTS of them, smallest gamma first
     near = [sol for sol, worst in res.get("points", []) if worst > 0 and sol.gamma <= best
@@ -189,7 +176,7 @@ def polish(prob: dict, res: dict, tolerance: float) -> dict:
         again = search(prob2, tolerance)
         res["seconds"] += again["seconds"]
         f2 = again["found"]
-        if f2 is not None and f2["solution"].gamma < best and f2["worst"] >= min(10 * tolerance, floor):
+        if f2 is not None and f2["solution"].gamma < best and f2["worst"] >= min(CLEAR * tolerance, floor):
             f2["gstar_synthesis"] = found["gstar"] if found is not None else None
             return dict(res, found=f2, group=again["group"], solver_status=again["solver_status"])
     return res

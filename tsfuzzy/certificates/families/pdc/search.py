@@ -61,6 +61,7 @@ import numpy as np
 from ....exceptions import ParameterError
 from ....lmi.scaling import Scaling, iter_candidate_scalings
 from ....lmi.solvers import SolveOutcome
+from ...core.search import refine
 from .centering import analytic_center, decay_centering, with_congruence
 from .session import Point, Result, Spec, _rho, _Session
 
@@ -204,26 +205,22 @@ def _max_decay(session: _Session):
     best = p
     if p is None or not p.passed:
         return best, last
+    found = [p]
+
+    def passes(alpha: float) -> bool:
+        _, q = session.solve(alpha, fallback=True)
+        if q is not None and q.passed:
+            found.append(q)
+            return True
+        return False
+
     lo, hi = 0.0, 1.0
-    while True:
-        o2, p2 = session.solve(hi, fallback=True)
-        if p2 is not None and p2.passed:
-            best, lo = p2, hi
-            hi *= 4.0
-            if hi > 1e8:
-                break
-        else:
+    while passes(hi):
+        lo, hi = hi, 4.0 * hi
+        if hi > 1e8:
             break
-    for _ in range(30):
-        if hi - lo <= 1e-3 * max(hi, 1e-9):
-            break
-        mid = (lo + hi) / 2
-        o2, p2 = session.solve(mid, fallback=True)
-        if p2 is not None and p2.passed:
-            best, lo = p2, mid
-        else:
-            hi = mid
-    return best, last
+    refine(passes, lo, hi, steps=30, done=lambda good, bad: bad - good <= 1e-3 * max(bad, 1e-9))
+    return found[-1], last
 
 
 def _one_scaling(spec: Spec, scaling: Scaling, fallback: bool = True):

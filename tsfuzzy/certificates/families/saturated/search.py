@@ -15,6 +15,7 @@ import numpy as np
 
 from ....lmi.scaling import Scaling, identity, input_scale
 from ....lmi.solvers import solve
+from ...core.search import first_clear_pass, record
 from .build import build, user_point
 
 __all__ = ["solve_points", "DELTAS"]
@@ -145,8 +146,7 @@ def _optimum(prob, out, b, center, alpha, accept=("solution", "inaccurate")):
     solver = prob["solver"]
     b["params"]["alpha"].value = float(alpha)
     o = solve(b["problem"], solver)
-    out["seconds"] += o.seconds
-    out.update(group=o.group, solver_status=o.solver_status, solver_message=o.message)
+    record(out, o, solver_message=o.message)
     if o.group in accept and b["f"].value is not None:
         return float(b["f"].value)
     if center is not None:
@@ -197,33 +197,32 @@ def _gain_bounded(prob, out, alpha, kappa):
 def _centered(prob, out, center, fstar, alpha, obj_kind, tolerance, recheck, largest_level):
     """The most interior point with f <= f* relaxed by each of DELTAS, re-checked; the first clear pass, or the
     first pass at all (a dict for ``out``), or None."""
-    keep = None
     if not np.isfinite(fstar):  # no finite optimum to relax (cvxpy 1.5 refuses an infinite parameter)
         return None
-    for delta in DELTAS:
-        cap = fstar + (np.log1p(delta) if obj_kind == "logdet" else delta * max(abs(fstar), 1e-300))
-        center["params"]["alpha"].value = float(alpha)
-        center["params"]["cap"].value = float(cap)
-        o = solve(center["problem"], prob["solver"])
-        out["seconds"] += o.seconds
-        out.update(group=o.group, solver_status=o.solver_status, solver_message=o.message)
-        if not o.has_solution:
-            continue
-        sol = user_point(prob, center, alpha)
-        c = largest_level(sol.P, sol.K, sol.G, prob["u_max"], prob["box"])
-        # the certified level: just inside the largest (a margin for the re-check of the region LMIs);
-        # with no saturation and no region every level is certified, and 1 is reported
-        level = float(c * (1 - 1e-6)) if np.isfinite(c) else 1.0
-        passed, worst, rows = recheck(prob, sol, level, tolerance)
-        if prob["E"] is not None and level < 1.0:
-            passed = False
-        out.update(last=sol, worst=worst, rows=rows)
-        if passed:
-            found = dict(solution=sol, level=level, rows=rows, worst=worst, status="certified")
-            if worst >= 10 * tolerance:  # not barely passing: stop here (else relax the objective more)
-                return found
-            keep = keep or found
-    return keep
+
+    def points():
+        for delta in DELTAS:
+            cap = fstar + (np.log1p(delta) if obj_kind == "logdet" else delta * max(abs(fstar), 1e-300))
+            center["params"]["alpha"].value = float(alpha)
+            center["params"]["cap"].value = float(cap)
+            o = solve(center["problem"], prob["solver"])
+            record(out, o, solver_message=o.message)
+            if not o.has_solution:
+                yield None
+                continue
+            sol = user_point(prob, center, alpha)
+            c = largest_level(sol.P, sol.K, sol.G, prob["u_max"], prob["box"])
+            # the certified level: just inside the largest (a margin for the re-check of the region LMIs);
+            # with no saturation and no region every level is certified, and 1 is reported
+            level = float(c * (1 - 1e-6)) if np.isfinite(c) else 1.0
+            passed, worst, rows = recheck(prob, sol, level, tolerance)
+            if prob["E"] is not None and level < 1.0:
+                passed = False
+            out.update(last=sol, worst=worst, rows=rows)
+            yield dict(solution=sol, level=level, rows=rows, worst=worst, status="certified") if passed else None
+
+    # a clear pass (not barely passing) stops the relaxation of the objective
+    return first_clear_pass(points(), lambda found: found["worst"], tolerance)
 
 
 def _solve_points(prob, grid, tolerance, recheck, largest_level):
