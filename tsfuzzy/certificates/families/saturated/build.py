@@ -19,7 +19,8 @@ import numpy as np
 from ....lmi.direct import sym
 from ...._lazy import LazyModule
 from ...core.gain_terms import gain_terms
-from .compiled import applies, build_compiled
+from ....parallel import compiled
+from .compiled import applies, fill, gain_scale, parameters, structure, values
 from .lmis import SaturatedSolution
 
 if TYPE_CHECKING:
@@ -51,14 +52,19 @@ class _Vars:
     mu: Any
     slacks: dict
     size: int
+    par: dict | None = None  # the parametric form's cvxpy Parameters (:mod:`.compiled`), else None
 
     @property
     def q(self) -> int:
         return 0 if self.E is None else self.E.shape[2]
 
 
-def _variables(prob, centered: bool) -> _Vars:
-    """Scale the rules (x = D x~, u = Su u~, w = diag(w_max) w~) and declare the variables."""
+def _variables(prob, centered: bool, parametric: bool = False) -> _Vars:
+    """Scale the rules (x = D x~, u = Su u~, w = diag(w_max) w~) and declare the variables.
+
+    ``parametric``: the data enter as cvxpy Parameters (:func:`.compiled.parameters`, set per problem by
+    :func:`.compiled.fill`), so that one compiled problem serves every model of the same structure.
+    """
     d, s = prob["scaling"].state, prob["scaling"].input
     n, m, r = prob["n"], prob["m"], prob["r"]
     A = prob["A"] / d[None, :, None] * d[None, None, :]
@@ -67,7 +73,8 @@ def _variables(prob, centered: bool) -> _Vars:
     q = 0 if E is None else E.shape[2]
     sat = prob["u_max"] is not None
     X = cp.Variable((n, n), symmetric=True, name="X")
-    Ms = gain_terms(prob, X, d, s)
+    par = parameters(prob) if parametric else None
+    Ms = [Kt @ X for Kt in par["Kt"]] if par is not None else gain_terms(prob, X, d, s)
     size = n + (m if sat else 0) + q
     return _Vars(A=A, B=B, E=E, d=d, s=s, X=X, Ms=Ms,
                  Zs=[cp.Variable((m, n), name=f"Z{j}") for j in range(len(Ms))] if sat else [],
@@ -77,7 +84,7 @@ def _variables(prob, centered: bool) -> _Vars:
                  mu=cp.Variable(name="mu") if (q and prob["x0"] is not None) else 1.0,
                  slacks={sp.name: cp.Variable((size, size), symmetric=(sp.kind == "sym"), name=sp.name)
                          for sp in prob["relaxation"].slacks(r)},
-                 size=size)
+                 size=size, par=par)
 
 
 def _gain_caps(prob, v: _Vars) -> list:
@@ -88,10 +95,9 @@ def _gain_caps(prob, v: _Vars) -> list:
     the cap keeps the search off them (a design at the cap is flagged by the
     caveats anyway). In analysis Z_j = G_j X may have to be as large as K_j X.
     """
-    gscale = GAIN_CAP * max(1.0, float(np.abs(v.A).max())) / max(float(np.abs(v.B).max()), 1e-300)
-    if prob["K"] is not None:
-        Kt = prob["K"] / v.s[None, :, None] * v.d[None, None, :]
-        gscale = max(gscale, 1e3 * GAIN_CAP * float(np.abs(Kt).max()))
+    if v.par is not None:
+        return [cp.norm(Z, "fro") <= v.par["gscale"] for Z in v.Zs]
+    gscale = gain_scale(v.A, v.B, prob["K"], v.d, v.s, GAIN_CAP)
     return [cp.norm(V, "fro") <= gscale for V in (v.Ms if prob["K"] is None else []) + v.Zs]
 
 
@@ -103,17 +109,19 @@ def _rule_lmis(prob, v: _Vars, strict) -> tuple[list, list]:
 
     def U(i, j):
         jj = 0 if len(Ms) == 1 else j
-        AX = A[i] @ X - B[i] @ Ms[jj]
+        # the parametric form: the closed loop A~_i - B~_i K~_j as one Parameter (a product of two is not DPP)
+        AX = v.par["Acl"][i][jj] @ X if v.par is not None else A[i] @ X - B[i] @ Ms[jj]
         rows = [[AX + AX.T + a * X]]
         if sat:
             Sd = cp.diag(v.S)
-            off = -B[i] @ Sd - Zs[jj].T
+            off = -(v.par["B"][i] if v.par is not None else B[i]) @ Sd - Zs[jj].T
             rows = [[rows[0][0], off], [off.T, -2 * Sd]]
         if q and E is not None:
             for row in rows[1:]:
                 row.append(np.zeros((m, q)))
-            rows[0].append(E[i])
-            rows.append([E[i].T] + ([np.zeros((q, m))] if sat else []) + [-cp.diag(v.beta)])
+            Ei = v.par["E"][i] if v.par is not None else E[i]
+            rows[0].append(Ei)
+            rows.append([Ei.T] + ([np.zeros((q, m))] if sat else []) + [-cp.diag(v.beta)])
         return sym(cp.bmat(rows))
 
     rel = prob["relaxation"]
@@ -133,14 +141,18 @@ def _set_constraints(prob, v: _Vars, centered: bool) -> list:
         cons += [mu <= 1.0, mu >= 1e-9]
     if v.S is not None:
         u0 = prob["u_max"] / v.s
-        for Mj, Zj in zip(v.Ms, v.Zs):
+        for j, (Mj, Zj) in enumerate(zip(v.Ms, v.Zs)):
             for l in range(m):
-                k = (Mj - Zj)[l:l + 1, :]
-                cons.append(sym(cp.bmat([[X, k.T], [k, cp.reshape(mu * u0[l] ** 2, (1, 1), order="C")]]))
-                            >> t * np.eye(n + 1))
+                if v.par is not None:
+                    k = v.par["Kt"][j][l:l + 1, :] @ X - Zj[l:l + 1, :]
+                    level = v.par["u0sq"][l]
+                else:
+                    k = (Mj - Zj)[l:l + 1, :]
+                    level = cp.reshape(mu * u0[l] ** 2, (1, 1), order="C")
+                cons.append(sym(cp.bmat([[X, k.T], [k, level]])) >> t * np.eye(n + 1))
         cons.append(v.S >= (v.t if centered else 1e-9))
-    for k, b in prob["box"]:
-        cons.append(mu * (b / v.d[k]) ** 2 - X[k, k] >= t)
+    for h, (k, b) in enumerate(prob["box"]):
+        cons.append((v.par["box"][h][0, 0] if v.par is not None else mu * (b / v.d[k]) ** 2) - X[k, k] >= t)
     if v.beta is not None:
         cons += [v.beta >= 0, cp.sum(v.beta) <= v.alpha]
         if prob["x0"] is not None:
@@ -183,6 +195,10 @@ def _objective_expr(prob, v: _Vars):
                                               [(c @ v.X).T, v.X]])) >> 0]
 
     shp = prob["shape"]
+    if v.par is not None:  # (normalized already: :func:`.compiled.values`)
+        gamma = cp.Variable(name="gamma")
+        cX = v.par["c"] @ v.X
+        return gamma, "gamma", [sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), cX], [cX.T, v.X]])) >> 0]
     if v.q:
         return extent_in((prob["c"] * v.d)[None, :])
     if shp is not None and shp[0] == "direction":
@@ -206,8 +222,15 @@ def build(prob, centered: bool, with_gain=None, eps: float = 1e-7):
     ``with_gain``: (X0, kappa), the gain-bound LMI linearized at X0 (user coordinates).
     """
     if applies(prob, with_gain):  # inside compiled_builds (a sweep's grid point): compiled once per process
-        return build_compiled(prob, centered, eps, GAIN_CAP)
-    v = _variables(prob, centered)
+        entry = compiled(structure(prob, centered, eps), lambda: _posed(prob, centered, eps, None, True))
+        fill(entry["data"], values(prob, GAIN_CAP))
+        return entry["build"]
+    return _posed(prob, centered, eps, with_gain, False)["build"]
+
+
+def _posed(prob, centered: bool, eps: float, with_gain, parametric: bool) -> dict:
+    """{"build": the problem and its variables, "data": the Parameters of the parametric form (or None)}."""
+    v = _variables(prob, centered, parametric)
     rule_cons, slack_cons = _rule_lmis(prob, v, v.t if centered else eps)
     cons = rule_cons + _gain_caps(prob, v) + slack_cons + _set_constraints(prob, v, centered)
     if with_gain is not None:
@@ -218,8 +241,9 @@ def build(prob, centered: bool, with_gain=None, eps: float = 1e-7):
         problem = cp.Problem(cp.Maximize(v.t), cons + [f <= v.cap])
     else:
         problem = cp.Problem(cp.Minimize(f), cons)
-    return dict(problem=problem, X=v.X, Ms=v.Ms, Zs=v.Zs, S=v.S, beta=v.beta, slacks=v.slacks, t=v.t, f=f,
-                params={"alpha": v.alpha, "cap": v.cap}, obj_kind=obj_kind, size=v.size, mu=v.mu)
+    b = dict(problem=problem, X=v.X, Ms=v.Ms, Zs=v.Zs, S=v.S, beta=v.beta, slacks=v.slacks, t=v.t, f=f,
+             params={"alpha": v.alpha, "cap": v.cap}, obj_kind=obj_kind, size=v.size, mu=v.mu)
+    return {"build": b, "data": v.par}
 
 
 def user_point(prob, b, alpha):

@@ -11,9 +11,12 @@ poses the same LMIs with those numbers as :class:`cvxpy.Parameter` values
 (DPP), so that a process compiles each structure once and every later
 build only sets the parameters.
 
-The LMIs are those of ``build`` (analysis form, K_j given), written
-with the closed-loop matrix A~_i - B~_i K~_j as one parameter (a product of
-two parameters times a variable is not DPP). The numbers the solver sees are
+The LMIs are ``build``'s own (analysis form, K_j given): :func:`build`
+poses them once with the Parameters of :func:`parameters` (its
+``parametric`` form, the closed-loop matrix A~_i - B~_i K~_j as one
+parameter: a product of two parameters times a variable is not DPP), and
+:func:`fill` sets them to a model's :func:`values`. This module holds no
+LMI of its own. The numbers the solver sees are
 the same up to rounding in the last bits; what is certified is re-checked in
 numpy as always, so a certified point is proved either way. It is used only
 inside :func:`compiled_builds` (as :func:`tsfuzzy.robust_certification` does
@@ -32,16 +35,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ....lmi.direct import sym
 from ...._lazy import LazyModule
-from ....parallel import compiled
 
 if TYPE_CHECKING:
     import cvxpy as cp
 else:
     cp = LazyModule("cvxpy")  # imported on first use (import tsfuzzy stays fast)
 
-__all__ = ["compiled_builds", "applies", "build_compiled"]
+__all__ = ["compiled_builds", "applies", "structure", "parameters", "values", "fill", "gain_scale"]
 
 _ON: contextvars.ContextVar[bool] = contextvars.ContextVar("tsfuzzy_saturation_compiled", default=False)
 
@@ -64,108 +65,62 @@ def applies(prob, with_gain) -> bool:
 
 
 
-def _key(prob, centered: bool, eps: float) -> str:
+def structure(prob, centered: bool, eps: float) -> str:
     """The structure of the problem: everything but the numbers the parameters hold."""
     return repr(("saturated-analysis", centered, eps, prob["n"], prob["m"], prob["r"], prob["E"].shape[2],
                  prob["K"].shape[0], prob["u_max"] is not None, prob["relaxation"].name, prob["degree"],
                  tuple(map(tuple, prob["pairs"])), prob["max_active"], tuple(k for k, _ in prob["box"])))
 
 
-def _data(prob, gain_cap: float) -> dict:
+def gain_scale(A, B, K, d, s, gain_cap: float) -> float:
+    """The cap on the scaled gains: ``gain_cap`` ||A~|| / ||B~||, and 1e3 ``gain_cap`` ||K~|| with gains given."""
+    gscale = gain_cap * max(1.0, float(np.abs(A).max())) / max(float(np.abs(B).max()), 1e-300)
+    if K is not None:
+        Kt = K / s[None, :, None] * d[None, None, :]
+        gscale = max(gscale, 1e3 * gain_cap * float(np.abs(Kt).max()))
+    return gscale
+
+
+def parameters(prob) -> dict:
+    """The Parameters of the parametric form: closed loops, input and disturbance matrices, gains, caps, levels."""
+    n, m, r, q = prob["n"], prob["m"], prob["r"], prob["E"].shape[2]
+    nk = prob["K"].shape[0]
+    par: dict[str, Any] = {"Acl": [[cp.Parameter((n, n)) for _ in range(nk)] for _ in range(r)],
+                           "B": [cp.Parameter((n, m)) for _ in range(r)], "E": [cp.Parameter((n, q)) for _ in range(r)],
+                           "Kt": [cp.Parameter((m, n)) for _ in range(nk)], "gscale": cp.Parameter(nonneg=True),
+                           "c": cp.Parameter((1, n)), "box": [cp.Parameter((1, 1)) for _ in prob["box"]]}
+    if prob["u_max"] is not None:
+        par["u0sq"] = [cp.Parameter((1, 1)) for _ in range(m)]
+    return par
+
+
+def values(prob, gain_cap: float) -> dict:
     """The parameters' values: the scaled closed-loop and input matrices, E~, K~, the caps and levels."""
     d, s = prob["scaling"].state, prob["scaling"].input
     A = prob["A"] / d[None, :, None] * d[None, None, :]
     B = prob["B"] / d[None, :, None] * s[None, None, :]
     E = prob["E"] / d[None, :, None] * prob["w_max"][None, None, :]
     Kt = prob["K"] / s[None, :, None] * d[None, None, :]
-    gscale = gain_cap * max(1.0, float(np.abs(A).max())) / max(float(np.abs(B).max()), 1e-300)
-    gscale = max(gscale, 1e3 * gain_cap * float(np.abs(Kt).max()))
     c = (prob["c"] * d)[None, :]
     c = c / np.linalg.norm(c) if prob.get("normalized", True) else c
     out: dict[str, Any] = {"Acl": [[A[i] - B[i] @ Kt[j] for j in range(Kt.shape[0])] for i in range(A.shape[0])],
-                           "B": list(B), "E": list(E), "Kt": list(Kt), "gscale": gscale, "c": c,
-                           "box": [np.array([[(b / d[k]) ** 2]]) for k, b in prob["box"]]}
+                           "B": list(B), "E": list(E), "Kt": list(Kt), "gscale": gain_scale(A, B, prob["K"], d, s,
+                                                                                             gain_cap),
+                           "c": c, "box": [np.array([[(b / d[k]) ** 2]]) for k, b in prob["box"]]}
     if prob["u_max"] is not None:
         out["u0sq"] = [np.array([[u ** 2]]) for u in prob["u_max"] / s]
     return out
 
 
-def _problem(prob, centered: bool, eps: float) -> dict:
-    """The parametrized problem and its parameters (the LMIs of ``build``, analysis form)."""
-    n, m, r, q = prob["n"], prob["m"], prob["r"], prob["E"].shape[2]
-    nk, sat = prob["K"].shape[0], prob["u_max"] is not None
-    par: dict[str, Any] = {"Acl": [[cp.Parameter((n, n)) for _ in range(nk)] for _ in range(r)],
-           "B": [cp.Parameter((n, m)) for _ in range(r)], "E": [cp.Parameter((n, q)) for _ in range(r)],
-           "Kt": [cp.Parameter((m, n)) for _ in range(nk)], "gscale": cp.Parameter(nonneg=True),
-           "c": cp.Parameter((1, n)), "box": [cp.Parameter((1, 1)) for _ in prob["box"]]}
-    if sat:
-        par["u0sq"] = [cp.Parameter((1, 1)) for _ in range(m)]
-    X = cp.Variable((n, n), symmetric=True, name="X")
-    Zs = [cp.Variable((m, n), name=f"Z{j}") for j in range(nk)] if sat else []
-    S: Any = cp.Variable(m, name="S") if sat else None
-    beta = cp.Variable(q, name="beta")
-    alpha = cp.Parameter(nonneg=True, name="alpha", value=0.0)
-    cap = cp.Parameter(name="cap", value=0.0)
-    t: Any = cp.Variable(name="t") if centered else None
-    size = n + (m if sat else 0) + q
-    rel = prob["relaxation"]
-    slacks = {sp.name: cp.Variable((size, size), symmetric=(sp.kind == "sym"), name=sp.name) for sp in rel.slacks(r)}
-
-    def U(i, j):
-        jj = 0 if nk == 1 else j
-        AX = par["Acl"][i][jj] @ X
-        rows = [[AX + AX.T + alpha * X]]
-        if sat:
-            Sd = cp.diag(S)
-            off = -par["B"][i] @ Sd - Zs[jj].T
-            rows = [[rows[0][0], off], [off.T, -2 * Sd]]
-        for row in rows[1:]:
-            row.append(np.zeros((m, q)))
-        rows[0].append(par["E"][i])
-        rows.append([par["E"][i].T] + ([np.zeros((q, m))] if sat else []) + [-cp.diag(beta)])
-        return sym(cp.bmat(rows))
-
-    strict: Any = t if centered else eps
-    conds = rel.conditions(U, slacks, r, prob["pairs"], prob["max_active"], prob["degree"],
-                           lambda rows: sym(cp.bmat(rows)))
-    cons = [C << -strict * np.eye(C.shape[0]) for _, C in conds]
-    cons += [cp.norm(Z, "fro") <= par["gscale"] for Z in Zs]
-    cons += [slacks[sp.name] >> 0 for sp in rel.slacks(r) if sp.psd]
-    tt: Any = t if centered else 0.0
-    cons += [X >> tt * np.eye(n), X << 1e6 * np.eye(n)]
-    if sat:
-        for j, Zj in enumerate(Zs):
-            for l in range(m):
-                k = par["Kt"][j][l:l + 1, :] @ X - Zj[l:l + 1, :]
-                cons.append(sym(cp.bmat([[X, k.T], [k, par["u0sq"][l]]])) >> tt * np.eye(n + 1))
-        cons.append(S >= (t if centered else 1e-9))
-    for (k, _), p in zip(prob["box"], par["box"]):
-        cons.append(p[0, 0] - X[k, k] >= tt)
-    cons += [beta >= 0, cp.sum(beta) <= alpha]
-    gamma = cp.Variable(name="gamma")
-    cX = par["c"] @ X
-    cons.append(sym(cp.bmat([[cp.reshape(gamma, (1, 1), order="C"), cX], [cX.T, X]])) >> 0)
-    problem = cp.Problem(cp.Maximize(t), cons + [gamma <= cap]) if centered else cp.Problem(cp.Minimize(gamma), cons)
-    Ms = [par["Kt"][j] @ X for j in range(nk)]
-    b = dict(problem=problem, X=X, Ms=Ms, Zs=Zs, S=S, beta=beta, slacks=slacks, t=t, f=gamma,
-             params={"alpha": alpha, "cap": cap}, obj_kind="gamma", size=size, mu=1.0)
-    return {"build": b, "data": par}
-
-
-def build_compiled(prob, centered: bool, eps: float, gain_cap: float) -> dict:
-    """``build(prob, centered)`` for a problem that :func:`applies`: this process's compiled problem of that
-    structure, its parameters set to ``prob``'s numbers (the same dict each time: use one before building
-    the next of the same structure, as the search does)."""
-    entry = compiled(_key(prob, centered, eps), lambda: _problem(prob, centered, eps))
-    par = entry["data"]
-    for name, value in _data(prob, gain_cap).items():
+def fill(par: dict, vals: dict) -> None:
+    """Set every Parameter of ``par`` to its value in ``vals`` (the same nesting)."""
+    for name, value in vals.items():
         target = par[name]
         if isinstance(target, list):
             for tgt, val in zip(_flat(target), _flat(value)):
                 tgt.value = val
         else:
             target.value = value
-    return entry["build"]
 
 
 def _flat(x) -> list:
