@@ -215,3 +215,25 @@ def test_a_version_1_file_exits_2(certs, drop_family, tmp_path, capsys):
     assert "certificate file" in capsys.readouterr().err  # one line naming what breaks the schema
     with pytest.raises(CertificateFileError, match="schema_version" if not drop_family else "family|schema_version"):
         tsf.Certificate.from_json(path)
+
+
+def test_each_family_result_is_a_typed_record(certs):
+    """result_of dispatches on the family: the L2 gain 1/2 by hand, the LQR cost by scipy, sigma = e^(-alpha T)."""
+    from tsfuzzy.certificates.core.results import FuzzyLyapunov, GuaranteedCost, L2Gain, SampledDecay, result_of
+
+    l2 = result_of(certs["hinf"][1])
+    assert isinstance(l2, L2Gain) and l2.gamma == pytest.approx(0.5, rel=1e-3)
+    assert l2.C.shape == (1, 1) and l2.D.shape == (1, 1)
+    cost = result_of(certs["cost"][1])
+    P_are = solve_continuous_are(A_COST, B_COST, Q_COST, R_COST)
+    assert isinstance(cost, GuaranteedCost) and cost.objective == "x0"
+    assert float(X0_COST @ P_are @ X0_COST) <= cost.bound * (1 + 1e-9)  # a bound, never below the true cost
+    assert np.array_equal(cost.Q, Q_COST) and np.array_equal(cost.x0, X0_COST)
+    disc = result_of(certs["discrete"][1])
+    assert isinstance(disc, SampledDecay) and disc.dt == T_DISCRETE and 0 < disc.sigma <= 1
+    fuzzy = result_of(certs["fuzzy-lyapunov"][1])
+    assert isinstance(fuzzy, FuzzyLyapunov) and fuzzy.P_k.shape == (2, 2, 2)
+    assert np.all(fuzzy.membership_rate == 0.5) and fuzzy.level > 0
+    assert result_of(certs["pdc"][1]) is None and result_of(certs["saturated"][1]) is None
+    relabelled = dataclasses.replace(certs["hinf"][1], family="pdc")
+    assert result_of(relabelled) is None  # the field decides, not the keys of bounds

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..certificates.families.fuzzy_lyapunov.region import level_extent, lyapunov_values, membership_rates
+from ..certificates.core.results import FuzzyLyapunov, result_of
 
 __all__ = ["FuzzyClaim", "fuzzy_claim", "judge_fuzzy"]
 
@@ -83,10 +84,11 @@ class FuzzyClaim:
 
 def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
     """The :class:`FuzzyClaim` of a fuzzy-Lyapunov ``cert`` of ``ts``, and the sentence the report states."""
-    fl = cert.bounds["fuzzy_lyapunov"]
+    fl = result_of(cert)
+    if not isinstance(fl, FuzzyLyapunov):
+        raise TypeError(f"fuzzy_claim needs a fuzzy-Lyapunov certificate with its result, got family {cert.family!r}")
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)
-    fc = FuzzyClaim(ts, np.asarray(fl["P_k"], dtype=float), np.asarray(fl["membership_rate"], dtype=float),
-                    float(fl["level"]), None if K is None else (K[None] if K.ndim == 2 else K))
+    fc = FuzzyClaim(ts, fl.P_k, fl.membership_rate, fl.level, None if K is None else (K[None] if K.ndim == 2 else K))
     phi = ", ".join(f"{p:.4g}" for p in fc.phi)
     text = (f"V(x) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts in the ellipsoid "
             f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's assumption "

@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from .._markdown import fmt_down, fmt_up
+from ..certificates.core.results import GuaranteedCost, result_of
 from ..exceptions import DesignFileError, SimulationError
 from ..models.friction_bounds import SetpointRamp
 from ..parallel import sweep
@@ -170,8 +171,9 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     text = (f"V(x(t)) <= V(x0) exp(-2 * {alpha:.4g} t) for x0 with V(x0) <= {roa['level']:.4g} "
             "(the region-of-attraction estimate)")
     cost = None
-    if cert.family == "cost":  # V' + x^T Q x + u^T R u < 0: J(0..t) + V(x(t)) <= V(x0)
-        cost = (np.asarray(cert.bounds["cost"]["Q"], dtype=float), np.asarray(cert.bounds["cost"]["R"], dtype=float))
+    result = result_of(cert)
+    if isinstance(result, GuaranteedCost):  # V' + x^T Q x + u^T R u < 0: J(0..t) + V(x(t)) <= V(x0)
+        cost = (result.Q, result.R)
         text += ", and the guaranteed cost: J(0..t) + V(x(t)) <= V(x0), J = int (x^T Q x + u^T R u) dt"
     if sat is not None:
         text += f", the actuator clipping at {_limit_text(sat)} (the saturated loop is what is certified)"

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..certificates.core.markdown import certificate_markdown
+from ..certificates.core.results import FuzzyLyapunov, GuaranteedCost, L2Gain, result_of
 from .figures import active_time, legends, memberships_figure, phase_figure, png, response_figure, run_style
 from .._markdown import (fmt, fmt_down, fmt_up, fmt_value, named, round_long_numbers, table, tex_fragments,
                          units_for)
@@ -160,22 +161,23 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
          f"- gains: {spec.gains.method}"
          + (" (fuzzy Lyapunov function)" if spec.gains.lyapunov == "fuzzy" else
             f" ({spec.gains.relaxation})" if spec.gains.method != "rulewise-lqr" else "")]
-    if cert.family == "fuzzy-lyapunov" and cert.bounds:  # (a refused one records no bounds)
-        fl = cert.bounds["fuzzy_lyapunov"]
+    own = result_of(cert)  # the family's typed result (a refused certificate records none)
+    if isinstance(own, FuzzyLyapunov):
         L.append(f"- fuzzy Lyapunov function V = x^T (sum_k h_k(x) P_k) x, assumed |dh_k/dt| <= phi_k = "
-                 f"{fmt_value(fl['membership_rate'])} (sampled max {fmt_value(fl['sampled_max_rate'])} over "
-                 f"{fl['sample_points']} points of the certified set: a sample, not a proof)"
-                 + (f"; the largest phi certified: {fmt(fl['phi_max'])}" if fl.get("phi_max") is not None else ""))
+                 f"{fmt_value(own.membership_rate.tolist())} (sampled max "
+                 f"{fmt_value(own.sampled_max_rate.tolist())} over {own.sample_points} points of the certified "
+                 "set: a sample, not a proof)"
+                 + (f"; the largest phi certified: {fmt(own.phi_max)}" if own.phi_max is not None else ""))
     if spec.model.dt is not None:
         L.append(f"- digital PDC: the TS model sampled with a zero-order hold at T = {fmt(spec.model.dt)} s "
                  "(model.dt); the certificate is of that discrete-time model, the validation runs the "
                  "sampled law (held between samples) on the continuous plant")
-    if cert.family == "hinf" and cert.bounds:
-        L.append(f"- certified L2 gain: ||z||_2 <= {fmt(cert.bounds['l2_gain'])} ||w||_2 from x(0) = 0, z = C x + D u "
-                 f"with C = {fmt_value(cert.bounds['C'])}, D = {fmt_value(cert.bounds['D'])} (gains.hinf)")
-    if spec.gains.method == "guaranteed-cost" and cert.family == "cost" and cert.bounds:
-        c = cert.bounds["cost"]
-        L.append(f"- guaranteed cost: {round_long_numbers(c['meaning'])}, bound {fmt(c['bound'])} ({c['reference']})")
+    if isinstance(own, L2Gain):
+        L.append(f"- certified L2 gain: ||z||_2 <= {fmt(own.gamma)} ||w||_2 from x(0) = 0, z = C x + D u "
+                 f"with C = {fmt_value(own.C.tolist())}, D = {fmt_value(own.D.tolist())} (gains.hinf)")
+    if spec.gains.method == "guaranteed-cost" and isinstance(own, GuaranteedCost):
+        L.append(f"- guaranteed cost: {round_long_numbers(own.meaning)}, bound {fmt(own.bound)} "
+                 f"({own.reference})")
     if spec.gains.saturation is not None:
         L.append(f"- actuator: clips at |u| <= {fmt(spec.gains.saturation)}{uu} (gains.saturation); the certificate "
                  "is of the saturated loop u = clip(-K x, -u_max, u_max)")

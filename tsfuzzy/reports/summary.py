@@ -14,6 +14,7 @@ from typing import Any
 from .._markdown import fmt, quantity, round_long_numbers, table, tex_fragments
 from ..certificates.core.caveats import advice, certified_set, set_is_empty
 from ..certificates.core.markdown import abs_tex
+from ..certificates.core.results import GuaranteedCost, L2Gain, result_of
 
 __all__ = ["summary_markdown", "command_line_markdown"]
 
@@ -58,10 +59,11 @@ def _guarantee(result: Any, units: dict[str, str]) -> str:
                     f"$\\le$ {quantity(rate, unit + '/s' if unit else '', rounding='down')}"
                     + _input_limit(result, units))
         return f"final bound $|{name} - r| \\le$ {quantity(bound, unit, rounding='up')}" + _input_limit(result, units)
-    if cert.family == "hinf" and b:
-        return f"L2 gain $\\lVert z\\rVert_2 \\le {fmt(b['l2_gain'])}\\,\\lVert w\\rVert_2$ from $x(0) = 0$"
-    if cert.family == "cost" and b:
-        return f"guaranteed cost $J \\le$ {fmt(b['cost']['bound'])} from x0" + _input_limit(result, units)
+    family_result = result_of(cert)
+    if isinstance(family_result, L2Gain):
+        return f"L2 gain $\\lVert z\\rVert_2 \\le {fmt(family_result.gamma)}\\,\\lVert w\\rVert_2$ from $x(0) = 0$"
+    if isinstance(family_result, GuaranteedCost):
+        return f"guaranteed cost $J \\le$ {fmt(family_result.bound)} from x0" + _input_limit(result, units)
     decay = f" with decay rate $\\alpha =$ {fmt(cert.decay_rate)} 1/s" if cert.decay_rate else ""
     if cert.region_of_attraction:
         return "every start in the region of attraction tends to 0" + decay + _input_limit(result, units)

@@ -14,6 +14,7 @@ from ...exceptions import CertificateFileError
 from .certificate_schema import (CERTIFICATE_FIELDS, CERTIFICATE_SCHEMA, SCHEMA_VERSION, upgrade_document,
                                  validate_certificate_document, write_certificate_document)
 from .evidence import Evidence, as_array
+from .results import GuaranteedCost, L2Gain, result_of
 
 __all__ = ["Certificate", "CERTIFICATE_SCHEMA", "CertificateFileError", "CONDITIONAL"]
 
@@ -322,11 +323,11 @@ class Certificate:
             rows.append(("region of attraction", f"x^T P x <= {roa['level']:.4g}"))
             for k, v in roa["extents"].items():
                 rows.append((f"  |{k}| on it", with_unit(v, unit_of(k, names))))
-        b = self.bounds or {}  # the family's record, when it has one (a refused certificate has none)
-        if self.family == "hinf" and "l2_gain" in b:
-            rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {b['l2_gain']:.6g}"))
-        if self.family == "cost" and "cost" in b:
-            rows.append(("guaranteed cost", f"{b['cost']['meaning']}, bound {b['cost']['bound']:.6g}"))
+        result = result_of(self)  # the family's typed result, when it states one (a refused certificate has none)
+        if isinstance(result, L2Gain):
+            rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {result.gamma:.6g}"))
+        if isinstance(result, GuaranteedCost):
+            rows.append(("guaranteed cost", f"{result.meaning}, bound {result.bound:.6g}"))
         if self.bounds and "alpha" in self.bounds:
             rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {self.bounds['alpha']:.4g}"))
             for k, v in self.bounds["outputs"].items():

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..._markdown import fmt, fmt_down, fmt_up, matrix_table, named, render_html, round_long_numbers, table, unit_for
+from .results import FuzzyLyapunov, L2Gain, result_of
 
 __all__ = ["certificate_markdown", "certificate_html", "input_names_of", "recorded_units", "claim_sentence", "abs_tex"]
 
@@ -71,12 +72,13 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
         return (f"**Claim:** {start}$V(x(t)) \\le 1 + (V(x_0) - 1)\\,e^{{-\\alpha t}}$ with $V = x^\\top P x$ and "
                 f"$\\alpha = {fmt_down(b['alpha'])}$ 1/s, so the ellipsoid $x^\\top P x \\le 1$ is invariant and "
                 f"attracts; on it {outs}.")
-    if cert.family == "fuzzy-lyapunov" and "fuzzy_lyapunov" in (cert.bounds or {}):  # conditional on the rates
-        fl, roa = cert.bounds["fuzzy_lyapunov"], cert.region_of_attraction or {}
+    fl = result_of(cert)
+    if isinstance(fl, FuzzyLyapunov):  # conditional on the rates
+        roa = cert.region_of_attraction or {}
         return (f"**Claim:** conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
-                f"{fl['sample_points']} points, not proved), with phi = {fl['membership_rate']}: every "
-                f"trajectory that starts in x^T P x <= {fmt_down(fl['level'])} stays in Omega_c = {{x^T (sum_k h_k "
-                f"P_k) x <= {fmt_down(fl['level'])}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
+                f"{fl.sample_points} points, not proved), with phi = {fl.membership_rate.tolist()}: every "
+                f"trajectory that starts in x^T P x <= {fmt_down(fl.level)} stays in Omega_c = {{x^T (sum_k h_k "
+                f"P_k) x <= {fmt_down(fl.level)}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
     roa = cert.region_of_attraction
     level = cert.saturation["level"] if cert.saturation else (roa["level"] if roa else None)
     decay = (f", with $\\dot V \\le -2\\alpha V$, $\\alpha = {fmt_down(cert.decay_rate)}$ 1/s" if cert.decay_rate
@@ -117,8 +119,9 @@ def _summary(cert: Any, units: Mapping[str, str] | None, inputs: Sequence[str]) 
         roa = cert.region_of_attraction
         rows.append(("region of attraction", f"x^T P x <= {fmt_down(roa['level'])}"))
         rows += [(f"largest |{k}| on it", _with(v, unit_for(k, names, units))) for k, v in roa["extents"].items()]
-    if cert.family == "hinf" and "l2_gain" in (cert.bounds or {}):  # (a refused one records no bounds)
-        rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {fmt_up(cert.bounds['l2_gain'])}"))
+    l2 = result_of(cert)
+    if isinstance(l2, L2Gain):  # (a refused one records no bounds)
+        rows.append(("L2 gain ||z||_2 / ||w||_2 from x(0) = 0", f"<= {fmt_up(l2.gamma)}"))
     if cert.bounds and "outputs" in cert.bounds:
         rows.append(("invariant ellipsoid", f"x^T P x <= 1, alpha = {fmt_down(cert.bounds['alpha'])} 1/s"))
         rows += [(f"certified bound on |{k}|", _with(v, unit_for(k, names, units)))
@@ -172,9 +175,10 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
     rows_text = "Rows and columns are the states" + (
         "; entry (i, k) is in 1 / (unit of state i x unit of state k)" if any(su) else "") + "."
     heads = [named(s, u) for s, u in zip(names, su)]
-    fuzzy = (cert.bounds or {}).get("fuzzy_lyapunov") if cert.family == "fuzzy-lyapunov" else None
+    own = result_of(cert)
+    fuzzy = own if isinstance(own, FuzzyLyapunov) else None
     if fuzzy is not None:  # V = x^T (sum_k h_k P_k) x: the P_k are the Lyapunov matrices, P only bounds them
-        for k, Pk in enumerate(fuzzy["P_k"]):
+        for k, Pk in enumerate(fuzzy.P_k):
             L += [f"{h}# Lyapunov matrix P_{k + 1} of rule {k + 1} (V(x) = x^T (sum_k h_k(x) P_k) x)", "",
                   rows_text, ""] + matrix_table(np.asarray(Pk, dtype=float), heads, heads, corner=f"P_{k + 1}") + [""]
     if cert.P is not None:
