@@ -20,7 +20,7 @@ synthesis LMIs' own optimum is stated in the reasons as possibly loose.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Iterator
 
 import cvxpy as cp
 import numpy as np
@@ -339,7 +339,7 @@ def _centered_points(prob, sc, K, out):
 
 def _analysis(prob, sc, K, tolerance, out):
     """The first re-checked analysis point for gains K with margin >= 10 tol, else the first pass, else None."""
-    def points():
+    def points() -> Iterator[dict | None]:
         for P, Kc, slacks in _centered_points(prob, sc, K, out):
             passed, worst, rows = recheck_cost(prob, sc, P, Kc, slacks, tolerance)
             out.update(last=(P, Kc), worst=worst, rows=rows)

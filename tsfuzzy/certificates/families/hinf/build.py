@@ -12,7 +12,7 @@ points nearest the pass are certified again with K fixed (:func:`polish`).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -96,7 +96,7 @@ def _user(prob: dict, b: dict) -> HinfSolution:
 def _centered(prob: dict, center: dict, gstar: float, tolerance: float, out: dict,
               deltas: tuple = DELTAS) -> dict | None:
     """The most interior point with gamma <= (1 + delta) gamma*, per delta; the first clear pass, else any pass."""
-    def points():
+    def points() -> Iterator[dict | None]:
         for delta in deltas:
             center["cap"].value = float(gstar + delta * max(abs(gstar), 1e-9))
             o = solve(center["problem"], prob["solver"])

@@ -11,6 +11,8 @@ that fails.
 
 from __future__ import annotations
 
+from typing import Iterator
+
 import numpy as np
 
 from ....lmi.scaling import Scaling, identity, input_scale
@@ -200,7 +202,7 @@ def _centered(prob, out, center, fstar, alpha, obj_kind, tolerance, recheck, lar
     if not np.isfinite(fstar):  # no finite optimum to relax (cvxpy 1.5 refuses an infinite parameter)
         return None
 
-    def points():
+    def points() -> Iterator[dict | None]:
         for delta in DELTAS:
             cap = fstar + (np.log1p(delta) if obj_kind == "logdet" else delta * max(abs(fstar), 1e-300))
             center["params"]["alpha"].value = float(alpha)
