@@ -1,7 +1,7 @@
 """The robust map's saturated LMIs compiled once per process, and the shipped 20 x 20 robust design file.
 
 The compiled problems (tsfuzzy/certificates/families/saturated/compiled.py) pose the
-LMIs of saturation_build.build with the model's numbers as parameters; they
+LMIs of families/saturated/build.py (its parametric form) with the model's numbers as parameters; they
 are compared with the problems built per point (a second formulation of the
 same LMIs), and what they certify is checked by hand here: the output bound
 is sqrt(c P^-1 c^T) of the certified P.

@@ -253,7 +253,7 @@ def _run(ts, K, cost, *, x0, objective, relaxation, degree, solver, tolerance, s
 
 def _evidence(ts, prob, found: dict):
     """What ``tsfuzzy verify`` needs to rebuild every analysis LMI U_ij: the rules, which fire together, the slacks
-    (analysis form, user coordinates) and x0 (:func:`tsfuzzy.certificates.family_files.cost_file_rows`)."""
+    (analysis form, user coordinates) and x0 (:func:`tsfuzzy.certificates.families.cost.file_rows.cost_file_rows`)."""
     from ...core.evidence import Evidence, _names_and_units
 
     return Evidence(lmis="cost", A=np.asarray(prob.As, dtype=float), B=np.asarray(prob.Bs, dtype=float), E=None,

@@ -32,7 +32,7 @@ solver's point is re-checked in numpy in the user's coordinates, from
 (A_i, B_i, K_j, P, Q) alone, with :func:`~tsfuzzy.certificates.core.verify.check_negative`
 and an entrywise rounding bound; only that sets ``verified``. The
 certificate file holds the rules, the slack Q, sampling time and sigma, so
-``tsfuzzy verify`` rebuilds every LMI (:mod:`.family_files`). Not
+``tsfuzzy verify`` rebuilds every LMI (:mod:`.file_rows`). Not
 implemented for discrete time, and refused by name when asked for: a
 disturbance (E), output bounds, saturation, cost, L2 gain.
 """

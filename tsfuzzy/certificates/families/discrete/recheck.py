@@ -1,7 +1,7 @@
 """The numpy side of :mod:`tsfuzzy.certificates.families.discrete.discrete`: the discrete-time LMIs rebuilt and tested.
 
 Used by the solve's re-check and by ``tsfuzzy verify``
-(:func:`tsfuzzy.certificates.family_files.discrete_file_rows`): every
+(:func:`tsfuzzy.certificates.families.discrete.file_rows.discrete_file_rows`): every
 matrix comes from (A_i, B_i, K_j, P, Q, sigma) in the user's coordinates, with
 an entrywise bound of the rounding made in forming it, and is tested with
 :func:`~tsfuzzy.certificates.core.verify.check_negative`.

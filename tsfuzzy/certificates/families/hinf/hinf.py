@@ -39,7 +39,7 @@ user's coordinates in the analysis form above, from (A_i, B_i, E_i, C, D,
 K_j, P, gamma, slacks), at the certified gamma (that of the interior point,
 slightly above gamma*), and tested with :func:`~tsfuzzy.certificates.core.verify.check_negative`
 with a bound of the rounding made in forming it; ``verified`` is set only
-when every one passes (the search: :mod:`.hinf_build`). A synthesis is
+when every one passes (the search: :mod:`.build`). A synthesis is
 then polished: the gains of the points nearest the pass are certified again
 with K fixed (LMIs in P alone, better conditioned), and the smaller certified
 gamma is reported. The model's bound w_max is not used: the L2 gain holds for
@@ -75,12 +75,12 @@ from .lmis import HinfSolution, check_performance, recheck_hinf
 __all__ = ["certify_hinf", "synthesize_hinf", "hinf_certificate", "check_performance", "recheck_hinf",
            "HinfSolution"]
 
-#: (the search, and its constants DELTAS, POLISH_POINTS and X_MAX, are in :mod:`.hinf_build`)
+#: (the search, and its constants DELTAS, POLISH_POINTS and X_MAX, are in :mod:`.build`)
 
 
 
 def _explain(prob: dict) -> str:
-    """``explain=True`` on a failed L2-gain certificate: does quadratic stability alone hold (:func:`.hinf_build
+    """``explain=True`` on a failed L2-gain certificate: does quadratic stability alone hold (:func:`.build
     .stability_margin`)? The L2-gain certificate has no optional requirement to drop (gamma is minimized, not
     given), so what can bind is stability itself."""
 

@@ -18,7 +18,7 @@ from ...core.verify import check_negative, definiteness_margin, project_psd, rou
 
 __all__ = ["HinfSolution", "check_performance", "recheck_hinf", "file_rows"]
 
-#: (the search, and its constants DELTAS, POLISH_POINTS and X_MAX, are in :mod:`.hinf_build`)
+#: (the search, and its constants DELTAS, POLISH_POINTS and X_MAX, are in :mod:`.build`)
 
 
 

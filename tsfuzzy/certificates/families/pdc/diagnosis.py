@@ -19,8 +19,10 @@ Cost: at most :data:`MAX_SOLVES` solver calls (typically one per re-solve
 for a stability problem; an invariant ellipsoid tries a few rates alpha and
 scalings until one passes, then keeps it). The bisection is skipped when the
 first re-solve shows that the requirement is not the one that binds. A
-saturated-loop design (:func:`.diagnosis_saturated.explain_saturated`) re-runs its whole search
-without its gain bound or decay rate, at most :data:`MAX_SATURATED_CALLS` times.
+saturated-loop design
+(:func:`tsfuzzy.certificates.families.saturated.diagnosis.explain_saturated`)
+re-runs its whole search without its gain bound or decay rate, at most
+``MAX_SATURATED_CALLS`` times.
 """
 
 from __future__ import annotations

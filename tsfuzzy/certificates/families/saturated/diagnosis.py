@@ -35,7 +35,7 @@ def explain_saturated(ts, solve, options: dict, *, calls: int = MAX_SATURATED_CA
         The failed call's options (``gain_bound``, ``decay_rate``, ``saturation``, ...).
     calls : int
         Full searches the explanation may spend (each is the saturated search of
-        :mod:`.saturation_search`, several solves).
+        :mod:`.search`, several solves).
 
     Returns
     -------

@@ -51,7 +51,7 @@ is re-checked in the user's, in the analysis form from (A_i, B_i, K_j, G_j, T, P
 with :func:`~tsfuzzy.certificates.core.verify.check_negative` (every U condition,
 P > 0, every region LMI at the reported level c, the output bound as
 [[bound^2, c_out], [c_out^T, P]] >= 0, sum beta <= alpha, ||K_j||_2 <= kappa).
-``verified`` is set only when all pass. The search (:mod:`.saturation_search`, LMIs in :mod:`.saturation_build`):
+``verified`` is set only when all pass. The search (:mod:`.search`, LMIs in :mod:`.build`):
 trial interior points fix a state scaling to the ellipsoid's extents; on a
 grid of alpha the objective's optimum, then the most interior point with the
 objective relaxed by delta (the optimum is on the boundary and is
