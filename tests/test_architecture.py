@@ -261,6 +261,6 @@ def test_every_family_is_registered_once():
     folders = sorted(p.parent.name for p in (ROOT / "certificates" / "families").glob("*/family.py"))
     assert sorted(f.name.replace("-", "_") for f in FAMILIES) == folders
     assert tuple(f.name for f in FAMILIES) == FAMILY_NAMES
-    from tsfuzzy.certificates.core.certificate_schema import FAMILIES as SCHEMA_FAMILIES
+    from tsfuzzy.certificates.core.certificate_schema import CERTIFICATE_FIELDS
 
-    assert set(SCHEMA_FAMILIES) == set(FAMILY_NAMES)
+    assert set(CERTIFICATE_FIELDS["family"]["enum"]) == set(FAMILY_NAMES)

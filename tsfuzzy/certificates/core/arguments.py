@@ -145,6 +145,11 @@ def check_arguments(ts: TSModel, *, synthesis: bool, relaxation="wtg1996", degre
         if not ellipsoid:
             raise ParameterError("alphas (the grid of the ellipsoid's rate) applies to models with a "
                                  "disturbance only; use decay_rate for stability certificates")
+    return Arguments(rel, deg, rate, tol, solver_name, fb, back, ib, x, ph, ob, bool(scale), al, check_explain(explain))
+
+
+def check_explain(explain) -> bool:
+    """``explain`` as a bool: True or False (numpy's too), else ParameterError naming it."""
     if not isinstance(explain, (bool, np.bool_)):
         raise ParameterError(f"explain must be True or False, got {explain!r}")
-    return Arguments(rel, deg, rate, tol, solver_name, fb, back, ib, x, ph, ob, bool(scale), al, bool(explain))
+    return bool(explain)

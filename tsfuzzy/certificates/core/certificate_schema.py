@@ -30,8 +30,6 @@ __all__ = ["CERTIFICATE_FIELDS", "REPORT_FIELDS", "CERTIFICATE_SCHEMA", "SCHEMA_
 #: Version of the certificate file's layout (2: the evidence, the tsfuzzy version and a strict schema;
 #: 3: the certificate's family). A version-2 file still reads: :func:`upgrade_document`.
 SCHEMA_VERSION = 3
-#: every certificate family's name (``Certificate.family``)
-FAMILIES = FAMILY_NAMES
 
 
 _NUM_OR_NULL = {"type": ["number", "null"]}
@@ -43,7 +41,8 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
     "schema_version": {"const": SCHEMA_VERSION},
     "tsfuzzy_version": {"type": "string", "description": "the tsfuzzy that made the certificate"},
     "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov"]},
-    "family": {"enum": list(FAMILIES), "description": "which LMIs the certificate solved and re-checks (its family)"},
+    "family": {"enum": list(FAMILY_NAMES),
+               "description": "which LMIs the certificate solved and re-checks (its family)"},
     "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
     "status": {"enum": ["certified", "conditionally certified", "not certified", "solver inaccurate", "solver error"],
                "description": "conditionally certified: the claim rests on an assumption sampled, not proved "
@@ -160,7 +159,7 @@ def _upgraded_certificate(doc: Any) -> Any:
         return doc
     evidence = doc.get("evidence")
     lmis = evidence.get("lmis") if isinstance(evidence, dict) else None
-    family = "fuzzy-lyapunov" if doc.get("kind") == "fuzzy-lyapunov" else lmis if lmis in FAMILIES else "pdc"
+    family = "fuzzy-lyapunov" if doc.get("kind") == "fuzzy-lyapunov" else lmis if lmis in FAMILY_NAMES else "pdc"
     out = {}
     for key, value in doc.items():
         out[key] = SCHEMA_VERSION if key == "schema_version" else value

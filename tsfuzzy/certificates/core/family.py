@@ -1,4 +1,4 @@
-"""A certificate family, and the request it answers: what every family of :data:`~tsfuzzy.certificates.families.FAMILIES` is.
+"""A certificate family, and the request it answers: what every entry of the registry ``FAMILIES`` is.
 
 A *family* is one kind of certificate with its own LMIs: PDC quadratic
 stability (and the invariant ellipsoid), the saturated loop, the L2 gain,
@@ -19,6 +19,7 @@ dispatches on that name, never on the keys of a record.
 
 from __future__ import annotations
 
+import functools
 import inspect
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -39,6 +40,12 @@ def _is_default(value: Any, default: Any) -> bool:
     scalar = (str, bool, int, float)
     return isinstance(value, scalar) and isinstance(default, scalar) and type(value) is type(default) \
         and value == default
+
+
+@functools.lru_cache(maxsize=None)
+def _defaults(entry: Callable) -> dict[str, Any]:
+    """The entry's keyword options (all but ts and gains) and their defaults, read from its signature once."""
+    return {k: p.default for k, p in inspect.signature(entry).parameters.items() if k not in ("ts", "gains")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,11 +74,10 @@ class Request:
     @classmethod
     def of(cls, entry: Callable, values: Mapping[str, Any]) -> "Request":
         """The request of an entry's call from its arguments (its ``locals()``)."""
-        params = inspect.signature(entry).parameters
-        options = {k: v for k, v in values.items() if k in params and k not in ("ts", "gains")}
-        defaults = {k: p.default for k, p in params.items() if k in options}
+        defaults = _defaults(entry)
+        options = {k: v for k, v in values.items() if k in defaults}
         return cls(entry.__name__, values["ts"], values.get("gains"), MappingProxyType(options),
-                   MappingProxyType(defaults))
+                   MappingProxyType({k: defaults[k] for k in options}))
 
     @property
     def synthesis(self) -> bool:
@@ -100,8 +106,6 @@ class Family:
     ----------
     name : str
         ``Certificate.family`` of its certificates (one of :data:`FAMILY_NAMES`).
-    title : str
-        What the family certifies, for messages ("the saturated loop").
     trigger : str
         The option(s) that select it, as a refusal names them ("saturation/gain_bound").
     takes : mapping of str to tuple or None
@@ -123,7 +127,6 @@ class Family:
     """
 
     name: str
-    title: str
     trigger: str
     takes: Mapping[str, tuple | None]
     why_not: str

@@ -23,7 +23,7 @@ from .common import start_level
 
 __all__ = ["RecheckRow", "FileRecheck", "FileData", "agreement_row", "finish", "bad", "shaped", "matrix",
            "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "rate_of",
-           "ellipsoid_bound_row", "region_level_row", "extent_rows", "region_rows", "scaling_of",
+           "ellipsoid_bound_row", "region_level_row", "extent_rows", "region_rows", "with_region_rows", "scaling_of",
            "BOUND_SLACK", "CLAIM_SLACK"]
 
 #: relative slack of the bounds the library itself allows (the PDC and saturated searches)
@@ -347,6 +347,14 @@ def scaling_of(cert: Certificate, n: int, m: int) -> Scaling:
     if d.shape != (n,) or s.shape != (m,) or not (np.all(d > 0) and np.all(s > 0)):
         raise bad("scaling", f"state and input factors must be positive vectors of sizes {n} and {m}")
     return Scaling(d, s, str(sc.get("method", "identity")))
+
+
+def with_region_rows(file_rows):
+    """A family's ``file_rows`` followed by :func:`region_rows` (for families whose LMIs do not state the region)."""
+    def rows(cert: Certificate, data: FileData) -> list:
+        return region_rows(cert, data, file_rows(cert, data))
+
+    return rows
 
 
 def region_rows(cert: Certificate, data: FileData, rows: list) -> list:

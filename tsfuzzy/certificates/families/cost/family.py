@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ....exceptions import ParameterError
 from ...core.family import Family, Request
-from ...core.file_data import region_rows
+from ...core.file_data import with_region_rows
 from .cost import REFERENCE, certify_cost, synthesize_cost
 from .file_rows import cost_file_rows
 
@@ -27,15 +27,10 @@ def _synthesize(req: Request):
     return synthesize_cost(req.ts, **_options(req))
 
 
-def _file_rows(cert, data) -> list:
-    """The family's rows from the file, then the stated region of attraction's level and extents."""
-    return region_rows(cert, data, cost_file_rows(cert, data))
-
-
 FAMILY = Family(
-    name="cost", title="the guaranteed cost", trigger="cost=(Q, R)",
+    name="cost", trigger="cost=(Q, R)",
     takes=dict({k: None for k in _OPTIONS}, backend=("auto", "cvxpy"), explain=(True, False)),
     why_not="the guaranteed-cost LMIs are solved with cvxpy, without decay rate, bounds, saturation or disturbance",
     applies=lambda req: (req["cost"] is not None or req["objective"] is not None
                          or (not req.synthesis and req["x0"] is not None)),
-    certify=_certify, synthesize=_synthesize, file_rows=_file_rows, reference=REFERENCE)
+    certify=_certify, synthesize=_synthesize, file_rows=with_region_rows(cost_file_rows), reference=REFERENCE)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ...core.family import Family, Request
-from ...core.file_data import region_rows
+from ...core.file_data import with_region_rows
 from .discrete import certify_discrete, synthesize_discrete
 from .file_rows import discrete_file_rows
 
@@ -20,16 +20,11 @@ def _synthesize(req: Request):
     return synthesize_discrete(req.ts, req["relaxation"], **req.pick(_OPTIONS))
 
 
-def _file_rows(cert, data) -> list:
-    """The family's rows from the file, then the stated region of attraction's level and extents."""
-    return region_rows(cert, data, discrete_file_rows(cert, data))
-
-
 FAMILY = Family(
-    name="discrete", title="the discrete-time loop", trigger="a discrete-time model",
+    name="discrete", trigger="a discrete-time model",
     takes={k: None for k in _OPTIONS + ("relaxation",)},
     why_not="they are not implemented for discrete-time models: leave them at their defaults",
     applies=lambda req: bool(getattr(req.ts, "is_discrete", False)),  # (a control.StateSpace has a dt of its own)
-    certify=_certify, synthesize=_synthesize, file_rows=_file_rows,
+    certify=_certify, synthesize=_synthesize, file_rows=with_region_rows(discrete_file_rows),
     reference="K. Tanaka, H. O. Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 2 and 3 "
               "(discrete-time PDC)")

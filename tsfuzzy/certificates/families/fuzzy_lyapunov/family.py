@@ -35,7 +35,7 @@ def _synthesize(req: Request):
 
 
 FAMILY = Family(
-    name="fuzzy-lyapunov", title="the fuzzy Lyapunov function", trigger="lyapunov='fuzzy'",
+    name="fuzzy-lyapunov", trigger="lyapunov='fuzzy'",
     takes=dict({k: None for k in _OPTIONS + ("lyapunov",)}, relaxation=("wtg1996",), degree=(1,),
                backend=("auto", "cvxpy"), explain=(True, False)),
     why_not="it certifies stability with the triple-sum conditions, solved through cvxpy; no other relaxation, "

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ...core.family import Family, Request
-from ...core.file_data import region_rows
+from ...core.file_data import with_region_rows
 from .hinf import certify_hinf, synthesize_hinf
 from .lmis import file_rows
 
@@ -20,17 +20,12 @@ def _synthesize(req: Request):
     return synthesize_hinf(req.ts, **req.pick(_OPTIONS))
 
 
-def _file_rows(cert, data) -> list:
-    """The family's rows from the file, then the stated region of attraction's level and extents."""
-    return region_rows(cert, data, file_rows(cert, data))
-
-
 FAMILY = Family(
-    name="hinf", title="the L2 gain", trigger="hinf",
+    name="hinf", trigger="hinf",
     takes=dict({k: None for k in _OPTIONS}, backend=("auto", "cvxpy")),
     why_not="the L2-gain certificate has no decay rate, saturation, gain bound, shape or input/output bound, and "
             "is solved through cvxpy",
     applies=lambda req: req["hinf"] is not None, certify=_certify, synthesize=_synthesize,
-    file_rows=_file_rows,
+    file_rows=with_region_rows(file_rows),
     reference="K. Tanaka, H. O. Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 8 (the bounded "
               "real lemma of the PDC loop)")

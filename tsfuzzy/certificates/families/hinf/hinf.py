@@ -63,7 +63,6 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ....exceptions import ParameterError
 from ...core.arguments import check_arguments, check_model
 from ...core.caveats import caveats
 from ...core.certificate import Certificate
@@ -113,7 +112,7 @@ def hinf_certificate(ts, gains=None, *, hinf, relaxation: str = "wtg1996", degre
     """
     C, D = check_performance(ts, hinf)
     args = check_arguments(ts, synthesis=gains is None, relaxation=relaxation, degree=degree, tolerance=tolerance,
-                           solver=solver, scale=scale)
+                           solver=solver, scale=scale, explain=explain)
     K = None if gains is None else check_gains(ts, gains)
     setup = setup_for(ts, K, args.relaxation, args.degree)
     reasons, diagnosis = necessary_conditions(ts, K, gains is None)
@@ -133,7 +132,7 @@ def hinf_certificate(ts, gains=None, *, hinf, relaxation: str = "wtg1996", degre
     found = res["found"]
     if found is None:
         last = res.get("last")
-        why = (res["why"],) + ((_explain(prob),) if explain else ())
+        why = (res["why"],) + ((_explain(prob),) if args.explain else ())
         return Certificate(verified=False, status="not certified", reasons=why,
                            solver_status=res["solver_status"], solver_group=res["group"],
                            solve_seconds=res["seconds"], margin=None, verified_margin=res.get("worst"),
@@ -177,12 +176,6 @@ def _evidence(ts, prob: dict, sol: HinfSolution):
                     E=np.asarray(prob["E"], dtype=float), w_max=np.asarray(ts.w_max, dtype=float).reshape(-1),
                     pairs=tuple(tuple(p) for p in prob["pairs"]), max_active=int(prob["max_active"]),
                     slacks={k: np.asarray(v, dtype=float) for k, v in sol.slacks.items()}, **_names_and_units(ts))
-
-
-def _check_explain(explain) -> bool:
-    if not isinstance(explain, (bool, np.bool_)):
-        raise ParameterError(f"explain must be True or False, got {explain!r}")
-    return bool(explain)
 
 
 def certify_hinf(ts, gains: ArrayLike, *, hinf: tuple, relaxation: str = "wtg1996", degree: int = 1,
@@ -241,7 +234,7 @@ def certify_hinf(ts, gains: ArrayLike, *, hinf: tuple, relaxation: str = "wtg199
     0.5
     """
     cert, _ = hinf_certificate(check_model(ts), gains, hinf=hinf, relaxation=relaxation, degree=degree,
-                               solver=solver, tolerance=tolerance, scale=scale, explain=_check_explain(explain))
+                               solver=solver, tolerance=tolerance, scale=scale, explain=explain)
     return cert
 
 
@@ -270,5 +263,5 @@ def synthesize_hinf(ts, *, hinf: tuple, relaxation: str = "wtg1996", degree: int
     (True, 0.707)
     """
     cert, K = hinf_certificate(check_model(ts), None, hinf=hinf, relaxation=relaxation, degree=degree, solver=solver,
-                               tolerance=tolerance, scale=scale, explain=_check_explain(explain))
+                               tolerance=tolerance, scale=scale, explain=explain)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

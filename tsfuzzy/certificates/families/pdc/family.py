@@ -155,7 +155,7 @@ def _synthesize(req: Request) -> Design:
 
 
 FAMILY = Family(
-    name="pdc", title="PDC quadratic stability", trigger="the PDC LMIs",
+    name="pdc", trigger="the PDC LMIs",
     takes={k: None for k in _OPTIONS + ("x0", "phi", "output_bound")},
     why_not="they belong to another certificate family", applies=lambda req: True,
     certify=_certify, synthesize=_synthesize, file_rows=pdc_file_rows,

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 
-from ....exceptions import ParameterError
+from ...core.arguments import check_explain
 from ...core.certificate import Certificate
 from ...core.family import Family, Request
 from .diagnosis import explain_saturated
@@ -34,10 +33,7 @@ def explained(cert: Certificate, explain, solve, options: dict, ts) -> Certifica
 
 
 def _explain(req: Request) -> bool:
-    explain = req["explain"]
-    if not isinstance(explain, (bool, np.bool_)):
-        raise ParameterError(f"explain must be True or False, got {explain!r}")
-    return bool(explain)
+    return check_explain(req["explain"])
 
 
 def _certify(req: Request) -> Certificate:
@@ -57,7 +53,7 @@ def _synthesize(req: Request):
 
 
 FAMILY = Family(
-    name="saturated", title="the saturated loop", trigger="saturation/gain_bound",
+    name="saturated", trigger="saturation/gain_bound",
     takes=dict({k: None for k in _OPTIONS + ("relaxation", "x0", "explain")}, backend=("auto", "cvxpy")),
     why_not="the saturated loop's certificate bounds |u| by the actuator, not by a promise of the gain",
     applies=lambda req: uses_this_path(req.ts, req["saturation"], req["gain_bound"], req["shape"]),
