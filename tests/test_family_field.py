@@ -29,6 +29,7 @@ from scipy.linalg import expm, solve_continuous_are
 import tsfuzzy as tsf
 from tsfuzzy.cli.main import main
 from tsfuzzy.exceptions import CertificateFileError
+from tsfuzzy.certificates.core.certificate_schema import SCHEMA_VERSION
 
 FAMILIES = ("pdc", "saturated", "hinf", "cost", "discrete", "fuzzy-lyapunov")
 RECHECKED = ("pdc", "saturated", "hinf", "cost", "discrete")  # a fuzzy Lyapunov file cannot be re-checked alone
@@ -95,7 +96,7 @@ def test_each_family_names_itself_and_keeps_the_name_through_its_file(certs, nam
     _, cert = certs[name]
     assert cert.family == name
     doc = json.loads(cert.to_json())
-    assert doc["schema_version"] == 3 and doc["family"] == name
+    assert doc["schema_version"] == SCHEMA_VERSION and doc["family"] == name
     assert tsf.Certificate.from_json(cert.to_json()).family == name
     assert tsf.Certificate.from_json(cert.write_json(tmp_path / "c.json")).family == name
     # the kind is a separate field: what V is, not which LMIs

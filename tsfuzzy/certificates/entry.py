@@ -110,6 +110,10 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         assuming |dh_k/dt| <= phi_k on its level set (sampled, not proved;
         :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). Default "quadratic".
+        ``lyapunov="parameter-dependent"`` on a model with ``uncertainty``:
+        V = x^T (sum_k alpha_k P_k) x for every *constant* parameter of the
+        box, ``degree`` its Pólya degree in alpha, ``decay_rate`` as above
+        (:mod:`tsfuzzy.certificates.families.parameter_dependent.pdlf`).
     hinf : (C, D), optional
         The L2 gain (H-infinity) certificate instead: the smallest certified
         gamma with ||z||_2 <= gamma ||w||_2 from x(0) = 0, z = C x + D u (C a
@@ -211,9 +215,11 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
     objective : {"x0", "trace", "worst"}, optional
         What a guaranteed-cost synthesis minimizes: the bound from ``x0``,
         the trace of P, or the worst case over the region.
-    lyapunov : {"quadratic", "fuzzy"}
+    lyapunov : {"quadratic", "fuzzy", "parameter-dependent"}
         "fuzzy": gains with a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         (:func:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov.synthesize_fuzzy`).
+        "parameter-dependent" (a model with ``uncertainty``): one gain for every constant parameter of the
+        box, by dilated LMIs (:func:`tsfuzzy.certificates.families.parameter_dependent.pdlf.synthesize_pdlf`).
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").

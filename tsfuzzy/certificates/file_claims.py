@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..exceptions import TsfuzzyError
 from .core.certificate import Certificate
 from .core.file_data import RecheckRow
 
@@ -37,6 +38,7 @@ _PROVED: dict[str, frozenset] = {
     "hinf": frozenset({"bounds:l2_gain", "bounds:C", "bounds:D", "region_of_attraction"}),
     "cost": frozenset({"bounds:cost", "region_of_attraction"}),
     "discrete": frozenset({"decay_rate", "input_bound", "bounds:discrete"}),
+    "parameter-dependent": frozenset({"decay_rate", "bounds:parameter_dependent"}),
 }
 
 
@@ -52,7 +54,11 @@ def unproved_claims(cert: Certificate, family: str) -> list:
     proved = _PROVED.get(family, frozenset())
     false = [f"the file claims {name.replace(':', ' ')}, which a {family!r} certificate does not prove (nothing "
              "re-checks it)" for name in _claims(cert) if name not in proved]
-    if cert.kind not in ("quadratic-stability", "invariant-ellipsoid"):  # every family's V is x^T P x
+    if family == "parameter-dependent":  # V = x^T P(alpha) x, its own kind
+        if cert.kind != "parameter-dependent":
+            false.append(f"the file's kind {cert.kind!r} does not match its evidence (the parameter-dependent LMIs "
+                         "certify V = x^T P(alpha) x: kind 'parameter-dependent')")
+    elif cert.kind not in ("quadratic-stability", "invariant-ellipsoid"):  # every other family's V is x^T P x
         false.append(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs certify a "
                      "quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')")
     if cert.status == "conditionally certified":
@@ -131,3 +137,38 @@ def stated_margin_rows(cert: Certificate, rows: list) -> tuple[list, list]:
             out.append(RecheckRow(f"verified_margin {cert.verified_margin:.6g} >= the file's tolerance "
                                   f"{cert.tolerance:g}", float(cert.verified_margin) - float(cert.tolerance), 0.0))
     return out, unmatched
+
+
+def box_rows(cert: Certificate, data: Any) -> list:
+    """The parameter box a robust certificate states: its rules must be the box's vertices.
+
+    With the plant record a builder left in ``model.info.plant``
+    (:func:`tsfuzzy.models.friction_bounds.plant_record`), the vertices are
+    rebuilt from the record and the stated box and must equal the evidence's
+    rules (A, B, E, w_max, to 1e-12 relative): a box widened in the file, or
+    a plant changed, fails. A box stated with rules given as matrices has no
+    record: its scope says the user stated it (nothing to rebuild).
+    """
+    from ..models.friction_bounds import model_from_record
+    from ..ts.uncertainty import ParameterBox
+
+    model = cert.model or {}
+    doc = model.get("uncertainty")
+    if doc is None:
+        return []
+    record = (model.get("info") or {}).get("plant")
+    if record is None:
+        return []
+    label = "the rules are the vertices of the stated box, rebuilt from the file's plant record"
+    try:
+        ts = model_from_record(record, ParameterBox.from_dict(doc))
+    except TsfuzzyError as exc:
+        return [RecheckRow.check(f"{label} ({exc})", False)]
+    rebuilt = [np.asarray(ts.As, dtype=float), np.asarray(ts.Bs, dtype=float),
+               None if ts.E_rules is None else np.asarray(ts.E_rules, dtype=float),
+               None if ts.w_max is None else np.asarray(ts.w_max, dtype=float)]
+    stored = [data.A, data.B, data.E, data.w_max]
+    same = all((a is None and b is None) or (a is not None and b is not None and a.shape == b.shape
+                                              and np.allclose(a, b, rtol=1e-12, atol=0.0))
+               for a, b in zip(rebuilt, stored))
+    return [RecheckRow.check(label, same)]

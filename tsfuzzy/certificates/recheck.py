@@ -15,7 +15,7 @@ import numpy as np
 from .core.certificate import Certificate
 from .core.file_data import FileData, FileRecheck, RecheckRow, finish
 from .families import by_name
-from .file_claims import stated_margin_rows, structure_rows, unproved_claims
+from .file_claims import box_rows, stated_margin_rows, structure_rows, unproved_claims
 
 __all__ = ["recheck_certificate"]
 
@@ -44,5 +44,5 @@ def recheck_certificate(cert: Certificate) -> FileRecheck:
     with np.errstate(all="ignore"):  # overflow in a tampered file shows as a failing margin, not a warning
         rows = [same] + list(family.file_rows(cert, data))
     stated, unmatched = stated_margin_rows(cert, rows)
-    rows += unproved_claims(cert, ev.lmis) + structure_rows(cert, data) + stated
+    rows += unproved_claims(cert, ev.lmis) + structure_rows(cert, data) + box_rows(cert, data) + stated
     return finish(cert, ev.lmis, rows, tuple(unmatched))

@@ -81,7 +81,8 @@ FIELD_ROLES: dict[str, tuple[str, str]] = {
     "output_bound": (_C, "requested bound re-checked, achieved value recomputed"),
     "scaling": (_E, "the solve's congruence (a positive diagonal: it never changes a verdict)"),
     "conditions": (_C, "each stated margin must not exceed the recomputed one"),
-    "model": (_P, "the model's record; its rules, states, w_max and rule structure must agree with the evidence"),
+    "model": (_P, "the model's record; its rules, states, w_max and rule structure must agree with the evidence, "
+                  "and the rules of a parameter box must be its vertices, rebuilt from the plant record"),
     "diagnosis": (_R, "text: per-rule diagnosis"),
     "saturation": (_C, "the saturated loop's LMIs, level and linear level (u_max, G_j, T: the LMIs' data)"),
     "gain_bound": (_C, "requested bound re-checked, achieved value recomputed"),

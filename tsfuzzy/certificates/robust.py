@@ -148,10 +148,7 @@ class _ServoPoint:
 
     def __call__(self, point) -> tuple[bool, float, float]:
 
-        plant = dict(zip(self.parameters, (float(p) for p in point)))
-        friction = {k: v for k, v in plant.items() if k not in _PLANT_FIELDS}
-        fr = replace(self.servo.friction, **friction) if friction else self.servo.friction
-        servo = Servo(fr, self.servo.motor, mass=plant.get("mass", self.servo.mass))
+        servo = self.servo.with_parameters(**dict(zip(self.parameters, (float(p) for p in point))))
         ts = friction_disturbance_model(servo, **self.model_options)
         with compiled_builds():  # the saturated LMIs: compiled once per worker, the points only set their numbers
             cert = certify(ts, self.gains, self.relaxation, output=self.output, backend=self.backend,

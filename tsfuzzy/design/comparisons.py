@@ -76,7 +76,8 @@ def final_certificate(spec: DesignSpec, plant: Plant, ts: TSModel, cert: Certifi
     m, g = spec.model, spec.gains
     if m.setpoint_rate is None or not cert.verified or gains is None:
         return None
-    ts0 = friction_disturbance_model(plant, velocity_bound=m.velocity_bound)  # type: ignore[arg-type]
+    ts0 = friction_disturbance_model(plant, velocity_bound=m.velocity_bound,  # type: ignore[arg-type]
+                                     uncertainty=ts.uncertainty)  # the box the tube's certificate proves
     K = np.asarray(gains, dtype=float)
     sat: dict[str, Any] = ({} if g.saturation is None and g.gain_bound is None
                            else {"saturation": g.saturation, "gain_bound": g.gain_bound})

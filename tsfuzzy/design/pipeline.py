@@ -30,6 +30,7 @@ from .cost_design import cost_comparison, cost_weights
 from .registry import model_builder, plant_builder
 from .robustness import run_robustness
 from .spec import DesignSpec, check_x0_in_region
+from .uncertainty import largest_certified_box, validate_over_box
 from .validation import run_validation
 
 __all__ = ["DesignResult", "run_design", "SEED_TSLQR"]
@@ -105,6 +106,9 @@ class DesignResult:
             head = "NOT certified: the certified set is empty (region of attraction x^T P x <= 0)"
         elif cert.verified:
             head = "conditionally certified (|dh_k/dt| <= phi_k assumed, sampled)" if cert.conditional else "certified"
+            box = getattr(self.ts, "uncertainty", None)
+            if box is not None:
+                head += f" for every parameter in {box.describe()}"
         else:
             head = "NOT certified: " + ("; ".join(cert.reasons) or cert.status)
         if not s:
@@ -263,7 +267,13 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     say(f"model: {ts.kind}, {ts.n_rules} rules ({timings['model']:.1f} s)")
     _check_lengths(spec, plant, ts)
     t0 = time.perf_counter()
-    gains, cert = _gains_and_certificate(spec, ts)
+    found = None
+    if spec.uncertainty is not None and spec.uncertainty.search == "largest":
+        found = largest_certified_box(spec, plant, ts, _gains_and_certificate)
+        ts, gains, cert = found.ts if found.ts is not None else ts, found.gains, found.certificate
+        say(f"uncertainty: {found.message} ({len(found.steps)} syntheses)")
+    else:
+        gains, cert = _gains_and_certificate(spec, ts)
     timings["gains and certificate"] = time.perf_counter() - t0
     status = "conditionally certified" if cert.verified and cert.conditional else cert.status
     say(f"certificate: {status} ({timings['gains and certificate']:.1f} s)")
@@ -278,7 +288,11 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     if K is None and cert.gains is not None:
         K = np.asarray(cert.gains)
     sim, sims, rows, summary = (None, [], [], {})
-    if K is not None and np.all(np.isfinite(K)):
+    if K is not None and np.all(np.isfinite(K)) and ts.uncertainty is not None:
+        sim, sims, rows, summary = validate_over_box(spec, plant, ts, K, cert, models.controller, final=final,
+                                                     setpoints=built.tracks_setpoints, executor=executor,
+                                                     progress="validation" if bars else False)
+    elif K is not None and np.all(np.isfinite(K)):
         sim, sims, rows, summary = run_validation(spec, plant, ts, models.controller(ts, K, plant), cert, final=final,
                                                   setpoints=built.tracks_setpoints, executor=executor,
                                                   progress="validation" if bars else False)

@@ -16,6 +16,7 @@ import dataclasses
 
 from ..lmi.relaxations import RELAXATIONS
 from .robustness import RobustnessSpec
+from .uncertainty import PARAMETER_NAMES, UncertaintySpec
 from .spec import (_MODEL_KEYS, _PLANT_MODELS, ALLOWED, CHOICES, CertificateSpec, GainsSpec, ModelSpec, PlantSpec,
                    ReferenceSpec, ValidationSpec)
 from .toolbox_keys import LYAPUNOV
@@ -36,6 +37,8 @@ TABLES: dict[str, str] = {
     "validation": "The simulations of the true nonlinear plant under the designed law, judged against what "
                   "the certificate claims.",
     "robustness": "The design's gains certified again at every point of a grid of plant parameters.",
+    "uncertainty": "Servo parameters known to an interval: one certificate for every parameter in the box (the "
+                   "friction-bounds model's rules become the box's vertices), validated at its corners and inside.",
 }
 
 #: one sentence or two per key: what it does and when it applies
@@ -132,11 +135,21 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
                             "numpy.linspace(start, stop, count) along each (servo with a friction-bounds model).",
     ("robustness", "executor"): "Where the grid's certificates are solved.",
     ("robustness", "workers"): "The number of worker processes (processes or dask).",
+    ("", "uncertainty"): "The [uncertainty] table: when present, the certificate holds over a box of parameters.",
+    ("uncertainty", "search"): "\"given\": certify the box as written; \"largest\": the largest scaling of it "
+                               "about the servo's own values that certifies (bisection, each step the synthesis).",
+    ("uncertainty", "interior"): "Validation runs at this many random parameters inside the box, besides its "
+                                 "corners.",
+    ("uncertainty", "seed"): "The seed of those random parameters.",
+    **{("uncertainty", name): f"[lower, upper] of {'the load mass (kg)' if name == 'mass' else name + ' (friction)'}; "
+                              "the model refuses a parameter it has no vertex form for, naming those it has."
+       for name in PARAMETER_NAMES},
 }
 
 #: the dataclass each table is read into (its field defaults are the keys' defaults)
 _SPECS = {"plant": PlantSpec, "model": ModelSpec, "gains": GainsSpec, "certificate": CertificateSpec,
-          "reference": ReferenceSpec, "validation": ValidationSpec, "robustness": RobustnessSpec}
+          "reference": ReferenceSpec, "validation": ValidationSpec, "robustness": RobustnessSpec,
+          "uncertainty": UncertaintySpec}
 
 #: defaults the loader takes from elsewhere than the dataclass
 _DEFAULTS = {("certificate", "relaxation"): "that of [gains]", ("certificate", "degree"): "that of [gains]",

@@ -184,8 +184,10 @@ def _local(spec: DesignSpec, built: BuiltPlant) -> TSModel:
 
 def _friction_bounds(spec: DesignSpec, built: BuiltPlant) -> TSModel:
     m = spec.model
+    u = spec.uncertainty
     return friction_disturbance_model(built.plant, setpoint_rate=m.setpoint_rate,  # type: ignore[arg-type]
-                                      velocity_bound=m.velocity_bound)  # type: ignore[arg-type]
+                                      velocity_bound=m.velocity_bound,  # type: ignore[arg-type]
+                                      uncertainty=None if u is None else u.mapping())
 
 
 def _pendulum_local(spec: DesignSpec, built: BuiltPlant) -> TSModel:

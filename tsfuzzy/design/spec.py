@@ -60,7 +60,7 @@ numbers, integers must be integers (``degree = 1.5`` is refused).
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..certificates.families.saturated.lmis import SATURATION_MAX
@@ -70,6 +70,7 @@ from ..simulation.checks import ADAPTIVE, T_FINAL_MAX
 from ..simulation.simulate import check_output_size
 from .factory import parse_factory
 from .robustness import RobustnessSpec, check_robustness, parse_robustness
+from .uncertainty import PARAMETER_NAMES, UNCERTAINTY_KEYS, UncertaintySpec, parse_uncertainty
 from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_hinf, parse_lyapunov
 
 from .._validation import MAX_DEGREE  # the library-wide limit on Polya degrees
@@ -78,7 +79,8 @@ __all__ = ["DesignSpec", "PlantSpec", "ModelSpec", "GainsSpec", "CertificateSpec
            "RobustnessSpec", "load_design", "check_x0_in_region", "ALLOWED"]
 
 ALLOWED = {
-    "": {"name", "description", "plant", "model", "gains", "certificate", "validation", "reference", "robustness"},
+    "": {"name", "description", "plant", "model", "gains", "certificate", "validation", "reference", "robustness",
+         "uncertainty"},
     "plant": {"type", "friction", "friction_params", "motor", "mass", "factory", "parameters"},
     "model": {"type", "region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate",
               "velocity_bound", "dt"},
@@ -88,6 +90,7 @@ ALLOWED = {
     "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate"},
     "validation": {"setpoints", "initial_states", "t_final", "method", "step", "n_points", "u_max"},
     "robustness": {"grid", "executor", "workers"},
+    "uncertainty": set(PARAMETER_NAMES) | set(UNCERTAINTY_KEYS),
 }
 #: keys a design file of an earlier tsfuzzy used, refused with their new name
 RENAMED = {
@@ -103,6 +106,7 @@ CHOICES = {
     ("gains", "objective"): OBJECTIVES,
     ("validation", "method"): ("lsoda", "radau", "rk4"),
     ("robustness", "executor"): ("serial", "processes", "dask"),
+    ("uncertainty", "search"): ("given", "largest"),
 }
 
 
@@ -257,6 +261,7 @@ class DesignSpec:
     validation: ValidationSpec = field(default_factory=ValidationSpec)
     reference: ReferenceSpec = field(default_factory=ReferenceSpec)
     robustness: RobustnessSpec | None = None
+    uncertainty: UncertaintySpec | None = None
 
 
 def _number_list(reader, key, default=None, *, depth=(1, 2)):
@@ -301,7 +306,7 @@ def load_design(path) -> DesignSpec:
     top = _Reader(path, "", raw)
     name = top.get("name", str, path.stem)
     tables = {}
-    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness"):
+    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness", "uncertainty"):
         tables[t] = _Reader(path, t, top.get(t, dict, {}, required=t in ("model", "gains")))
     plant = _plant_spec(tables["plant"])
     m = tables["model"]
@@ -347,6 +352,8 @@ def load_design(path) -> DesignSpec:
     ref = ReferenceSpec(tables["reference"].get("rate", float, None, positive=True))
     robust = parse_robustness(tables["robustness"]) if top.given("robustness") else None
     spec = DesignSpec(name, str(path), top.get("description", str, ""), plant, model, gains, cert, val, ref, robust)
+    if top.given("uncertainty"):
+        spec = replace(spec, uncertainty=parse_uncertainty(tables["uncertainty"], spec))
     check_applicability(spec, tables)
     check_robustness(spec, tables["robustness"])
     return spec

@@ -52,9 +52,11 @@ default vbar = 2 Fc / sigma1 is the largest with |w~| <= Fs).
 
 from __future__ import annotations
 
-import numpy as np
+import itertools
+from dataclasses import fields
+from typing import Any, Mapping
 
-from typing import Any
+import numpy as np
 
 from .._validation import check_real
 from ..exceptions import ArgumentTypeError, ParameterError
@@ -64,8 +66,9 @@ from ..plants.servo import Servo
 from ..simulation.reference import Reference
 from ..ts.model import Rule, TSModel
 from ..ts.origin import ModelOrigin
+from ..ts.uncertainty import ParameterBox
 
-__all__ = ["friction_disturbance_model", "friction_bounds", "closed_loop_model", "pid_state_space", "SetpointRamp",
+__all__ = ["friction_disturbance_model", "uncertain_vertices", "plant_record", "model_from_record", "friction_bounds", "closed_loop_model", "pid_state_space", "SetpointRamp",
            "FRICTION_BOUNDS_SCOPE"]
 
 #: What a certificate of the bounded-friction model (or of its closed loop) is about.
@@ -85,7 +88,8 @@ def friction_bounds(friction: Any) -> dict[str, float]:
 
 
 def friction_disturbance_model(servo: Servo, *, setpoint_rate: float | None = None,
-                               velocity_bound: float | str | None = None) -> TSModel:
+                               velocity_bound: float | str | None = None,
+                               uncertainty: Mapping[str, Any] | ParameterBox | None = None) -> TSModel:
     """The exact polytopic model of the servo in (e, v, i) with the friction as a bounded input.
 
     Rules: the vertices of delta (two for LuGre, one for static friction); no
@@ -102,6 +106,11 @@ def friction_disturbance_model(servo: Servo, *, setpoint_rate: float | None = No
     velocity_bound : float or "auto", optional
         LuGre only: the exact one-rule model on |v| <= vbar (module notes),
         with ``region = {"v": (-vbar, vbar)}``; "auto" is vbar = 2 Fc / sigma1.
+    uncertainty : mapping or ParameterBox, optional
+        Plant parameters known to an interval, ``{"mass": (0.5, 2.0), "Fs":
+        (10.0, 20.0)}``: the rules become the vertices of the box (see
+        :func:`uncertain_vertices` for which parameters and why the vertices
+        cover it), ``ts.uncertainty`` the :class:`~tsfuzzy.ParameterBox`.
 
     Returns
     -------
@@ -122,7 +131,13 @@ def friction_disturbance_model(servo: Servo, *, setpoint_rate: float | None = No
     >>> ts = friction_disturbance_model(tsf.Servo.seed("lugre"))
     >>> ts.n_rules, ts.state_names, float(ts.w_max[0])
     (2, ('x', 'v', 'i'), 15.0)
+    >>> robust = friction_disturbance_model(tsf.Servo.seed("lugre"), velocity_bound="auto",
+    ...                                     uncertainty={"mass": (0.5, 2.0), "Fs": (10.0, 20.0)})
+    >>> robust.n_rules, float(robust.w_max[0]), robust.uncertainty.describe()
+    (2, 20.0, 'mass in [0.5, 2], Fs in [10, 20]')
     """
+    if uncertainty is not None:
+        return uncertain_vertices(servo, uncertainty, setpoint_rate=setpoint_rate, velocity_bound=velocity_bound)
     if setpoint_rate is not None and not isinstance(servo, Servo):
         raise ParameterError(f"setpoint_rate={setpoint_rate!r} applies to a Servo (its position setpoint), got "
                              f"{type(servo).__name__}")
@@ -157,6 +172,115 @@ def friction_disturbance_model(servo: Servo, *, setpoint_rate: float | None = No
     return TSModel(rules, state_names=("x", "v", "i"), input_names=("u",), kind="friction-bounds", exact=True,
                    region=region, E=E, w_max=w_max, info=_model_info(b, vbar, rate),
                    origin=ModelOrigin("friction_disturbance_model", "plant", FRICTION_BOUNDS_SCOPE))
+
+
+#: Parameters that enter no matrix and no bound of the model (any value is covered), per friction law.
+_UNUSED = {LuGre: ("sigma0", "vs", "delta"), Stribeck: ("Fc", "vs", "delta"), CoulombViscous: ()}
+#: The parameter whose upper end bounds the friction disturbance (monotone), per friction law.
+_BOUND = {LuGre: "Fs", Stribeck: "Fs", CoulombViscous: "Fc"}
+
+
+def uncertain_vertices(servo: Servo, uncertainty: Mapping[str, Any] | ParameterBox, *, setpoint_rate: float | None = None,
+                       velocity_bound: float | str | None = None) -> TSModel:
+    """The friction-bounds model whose rules are the vertices of a box of servo parameters.
+
+    Which parameters, and why the vertices cover the box (the model is
+    ``e' = v - r'``, ``v' = (Km i - (sigma1 + sigma2 - delta) v - w) / m``,
+    ``i' = -a v - b i + c u``, with ``|w| <= w_max``):
+
+    - ``mass``: A and E are affine in 1/m, and the interval of 1/m has the
+      box's ends as its ends;
+    - ``sigma2`` (the viscous coefficient): A is affine in it, and in
+      ``delta`` and 1/m with the others held, so the matrices are multi-affine
+      and the corners' convex hull holds every point's matrices;
+    - ``Fs`` (``Fc`` for Coulomb friction): it enters only the disturbance
+      bounds ``w_max`` and ``delta_max``, both increasing in it, so the
+      model at the interval's upper end holds every smaller value (the
+      disturbance sets are nested); the lower end is checked to give a
+      friction law (Fs >= Fc);
+    - parameters that enter nothing (LuGre's ``sigma0``, ``vs``, ``delta``;
+      Stribeck's ``Fc``, ``vs``, ``delta``): any value is covered.
+
+    ``Fc`` and ``sigma1`` of LuGre friction set the velocity band and the
+    shape of the bristle bound (not monotone in them): they are refused.
+    The rules are the product of the delta vertices and the corners of the
+    (mass, sigma2) box, each with its own E; the certificate of one gain and
+    one P at every vertex holds for the parameters constant or varying in
+    the box.
+
+    Raises
+    ------
+    ParameterError
+        An unknown or refused parameter, an empty interval, a box that misses
+        the servo's own value, or a corner that gives no friction law.
+    """
+    if not isinstance(servo, Servo):
+        raise ArgumentTypeError(f"friction_disturbance_model needs a Servo, got {type(servo).__name__}")
+    fr = servo.friction
+    law = type(fr)
+    nominal = {"mass": float(servo.mass), **{f.name: float(getattr(fr, f.name)) for f in fields(fr)}}
+    box = uncertainty if isinstance(uncertainty, ParameterBox) else ParameterBox.of(uncertainty, nominal)
+    allowed = ("mass", "sigma2", _BOUND[law]) + _UNUSED[law]
+    for name in box.names:
+        if name not in allowed:
+            why = ("it sets the velocity band and the bristle bound's shape, which are not monotone in it"
+                   if name in ("Fc", "sigma1") else "the model has no vertex form for it")
+            raise ParameterError(f"uncertainty[{name!r}]: {why}; give it as a number (the servo's own) or use "
+                                 f"one of {list(allowed)} for {law.__name__} friction")
+    for corner in box.corners():  # every corner must be a servo (Fs >= Fc, sigma2 >= 0, mass > 0)
+        try:
+            servo.with_parameters(**corner)
+        except ParameterError as exc:
+            raise ParameterError(f"uncertainty: {exc}; narrow the box") from None
+    bound = _BOUND[law]
+    worst = {bound: box.interval(bound)[1]} if bound in box.names else {}
+    shaped = [n for n in ("mass", "sigma2") if n in box.names]
+    axes = [sorted(set(box.interval(n))) for n in shaped]
+    corners = [dict(zip(shaped, point)) for point in itertools.product(*axes)]
+    models = [friction_disturbance_model(servo.with_parameters(**worst, **at), setpoint_rate=setpoint_rate,
+                                         velocity_bound=velocity_bound) for at in corners]
+    first = models[0]
+    rules, Es = [], []
+    for at, ts in zip(corners, models):
+        if not np.array_equal(ts.w_max, first.w_max) or ts.region != first.region:
+            raise RuntimeError("internal: the vertices of an uncertainty box differ in their bounds")
+        tag = ", ".join(f"{k}={v:g}" for k, v in at.items())
+        for j, rule in enumerate(ts.rules):
+            rules.append(Rule(rule.A, rule.B, f"{rule.label}, {tag}" if tag else rule.label))
+            Es.append(np.asarray(ts.E_rules)[j])  # every friction-bounds model has a disturbance input
+    info = dict(first.info, uncertainty=box.describe(),
+                plant=plant_record(servo, setpoint_rate=setpoint_rate, velocity_bound=velocity_bound),
+                vertices=f"the delta vertices times the corners of ({', '.join(shaped) or 'none'}); "
+                         f"{bound} at its upper end {box.interval(bound)[1] if worst else getattr(fr, bound):g} "
+                         "bounds the friction for every smaller value")
+    return TSModel(rules, state_names=first.state_names, input_names=first.input_names, kind="friction-bounds",
+                   exact=True, region=first.region, E=np.array(Es), w_max=first.w_max, info=info,
+                   origin=first.origin, uncertainty=box)
+
+
+def plant_record(servo: Servo, *, setpoint_rate: float | None = None,
+                 velocity_bound: float | str | None = None) -> dict[str, Any]:
+    """The servo and model options a robust model was built from, as JSON: what ``tsfuzzy verify`` rebuilds
+    the box's vertices from (:func:`model_from_record`)."""
+    fr = servo.friction
+    return {"builder": "friction_disturbance_model", "law": type(fr).__name__, "mass": float(servo.mass),
+            "friction": {f.name: getattr(fr, f.name) for f in fields(fr)},
+            "motor": {f.name: float(getattr(servo.motor, f.name)) for f in fields(servo.motor)},
+            "setpoint_rate": setpoint_rate, "velocity_bound": velocity_bound}
+
+
+def model_from_record(record: Mapping[str, Any], box: ParameterBox) -> TSModel:
+    """The model of :func:`plant_record`'s servo over ``box``, rebuilt (ParameterError if the record is not one)."""
+    from ..friction import FRICTIONS
+    from ..plants.motor import DCMotor
+
+    try:
+        law = {cls.__name__: cls for cls in FRICTIONS.values()}[record["law"]]
+        servo = Servo(law(**record["friction"]), DCMotor(**record["motor"]), mass=float(record["mass"]))
+        return friction_disturbance_model(servo, setpoint_rate=record["setpoint_rate"],
+                                          velocity_bound=record["velocity_bound"], uncertainty=box)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ParameterError(f"the model's plant record gives no servo model: {type(exc).__name__}: {exc}") from None
 
 
 def _velocity_band(fr, velocity_bound) -> float | None:

@@ -134,6 +134,35 @@ class Servo(_FrictionPlant):
             raise ParameterError(f"friction must be one of {sorted(FRICTIONS)}, got {friction!r}") from None
         return cls(fr, DCMotor.seed(), mass=mass)
 
+    def with_parameters(self, **values: float) -> "Servo":
+        """This servo with some parameters replaced: ``mass`` or fields of its friction law.
+
+        Examples
+        --------
+        >>> import tsfuzzy as tsf
+        >>> s = tsf.Servo.seed("lugre").with_parameters(mass=2.0, Fs=20.0)
+        >>> s.mass, s.friction.Fs
+        (2.0, 20.0)
+
+        Raises
+        ------
+        ParameterError
+            A value the servo or its friction law refuses (a mass <= 0, Fs < Fc, an unknown name).
+        """
+        from dataclasses import fields, replace
+
+        known = {f.name for f in fields(self.friction)}
+        unknown = sorted(set(values) - known - {"mass"})
+        if unknown:
+            raise ParameterError(f"unknown servo parameter {unknown[0]!r}; known: {['mass', *sorted(known)]}")
+        friction = {k: float(v) for k, v in values.items() if k != "mass"}
+        try:
+            fr = replace(self.friction, **friction) if friction else self.friction
+            return Servo(fr, self.motor, mass=float(values.get("mass", self.mass)))
+        except ValueError as exc:
+            at = ", ".join(f"{k} = {v:g}" for k, v in values.items())
+            raise ParameterError(f"the parameters ({at}) give no servo: {' '.join(str(exc).split())}") from None
+
     def _drive(self, comps, u0):
         return self.motor.Km * comps[2]
 

@@ -73,12 +73,26 @@ def active_time(sims: Sequence[Any], share: float = 0.02) -> float:
     return t_max if end <= 0 else min(t_max, 1.2 * end)
 
 
+#: The most runs the legend names one by one (a robust design's validation has a hundred; the table lists each).
+LEGEND_RUNS = 12
+
+
 def legends(axes: Sequence[Any], run_labels: Sequence[str] = ()) -> None:
-    """A legend right of each panel: the runs once (first panel), then each panel's own lines (limits, bounds)."""
+    """A legend right of each panel: the runs once (first panel), then each panel's own lines (limits, bounds).
+
+    At most :data:`LEGEND_RUNS` runs are named; the rest are counted in one entry.
+    """
+    from matplotlib.lines import Line2D
+
     runs = set(run_labels)
     for k, ax in enumerate(axes):
         handles, labels = ax.get_legend_handles_labels()
         keep = [(h, lab) for h, lab in zip(handles, labels) if k == 0 or lab not in runs]
+        named_runs = [pair for pair in keep if pair[1] in runs]
+        if len(named_runs) > LEGEND_RUNS:
+            extra = len(named_runs) - LEGEND_RUNS
+            others = [pair for pair in keep if pair[1] not in runs]
+            keep = named_runs[:LEGEND_RUNS] + [(Line2D([], [], ls="none"), f"... {extra} more runs")] + others
         if keep:
             ax.legend(*zip(*keep), fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         ax.grid(alpha=0.3)

@@ -20,7 +20,7 @@ import numpy as np
 from ..exceptions import ArgumentTypeError
 from ..certificates.core.markdown import certificate_markdown, input_names_of, recorded_units
 from .figures import memberships_figure, phase_figure, png, response_figure
-from .._markdown import fmt, fmt_value, html_document, named, round_long_numbers, table, unit_for, units_for
+from .._markdown import fmt, fmt_value, html_document, named, round_long_numbers, table, units_for
 
 if TYPE_CHECKING:  # annotations only: reports never import the certificate layer at run time
     from ..certificates.core.certificate import Certificate

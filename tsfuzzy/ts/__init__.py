@@ -7,7 +7,8 @@ from .lpv import QuasiLPV, SchedulingVariable, ThetaBounds, check_region
 from .memberships import MembershipCheck
 from .model import Rule, RuleDiagnosis, TSModel, UncontrollableMode
 from .origin import ModelOrigin
+from .uncertainty import ParameterBox
 
 __all__ = ["QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "RuleDiagnosis", "UncontrollableMode",
            "sector_model", "local_model", "check_region", "Enclosure", "enclose", "ThetaBounds",
-           "MembershipCheck", "ModelOrigin", "discretize"]
+           "MembershipCheck", "ModelOrigin", "discretize", "ParameterBox"]

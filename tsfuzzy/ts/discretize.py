@@ -118,6 +118,12 @@ def discretize(ts: TSModel, dt: float) -> TSModel:
     if ts.dt is not None:
         raise ParameterError(f"this TS model is already discrete-time (dt={ts.dt:g} s); "
                              "discretize the continuous-time model")
+    box = getattr(ts, "uncertainty", None)
+    if box is not None:
+        raise ParameterError(f"this model's rules are the vertices of the box {box.describe()}; the "
+                             "zero-order hold of a vertex is not a vertex of the sampled box (e^(A T) is not "
+                             "affine in A), so its discretization would not cover the box: certify the continuous "
+                             "model")
     T = check_real("dt", dt, minimum=0.0, strict_minimum=True)
     rules, Es = [], []
     for j, rule in enumerate(ts.rules):

@@ -18,6 +18,7 @@ from .lpv import check_region
 from .memberships import MembershipCheck, check_memberships, check_rule_structure
 from .controllability import RuleDiagnosis, UncontrollableMode, pbh_uncontrollable
 from .origin import ModelOrigin
+from .uncertainty import ParameterBox
 
 __all__ = ["Rule", "TSModel", "RuleDiagnosis", "UncontrollableMode"]
 
@@ -128,6 +129,11 @@ class TSModel:
     origin : ModelOrigin or None
         The builder, and whether a certificate of the model covers the plant or the TS model only
         (set by the builders; None for rules given directly).
+    uncertainty : ParameterBox or None
+        The box of uncertain plant parameters whose every point the rules,
+        as vertices with unknown weights, cover (set by builders that take
+        ``uncertainty=``; see :mod:`tsfuzzy.ts.uncertainty`); certificates
+        of the model name it in their scope.
     dt : float or None
         None: a continuous-time model x' = sum_j h_j (A_j x + B_j u). T > 0 (seconds): a
         discrete-time model x(k+1) = sum_j h_j(x(k)) (A_j x(k) + B_j u(k)) sampled at period T
@@ -141,7 +147,7 @@ class TSModel:
                  region: dict | None = None, pairs=None, max_active: int | None = None,
                  E=None, w_max=None, info: dict | None = None, plant_lpv=None, normalize: bool = False,
                  origin: ModelOrigin | None = None, dt: float | None = None,
-                 structure_source: str | None = None):
+                 structure_source: str | None = None, uncertainty: ParameterBox | None = None):
         if isinstance(rules, (str, bytes)) or not hasattr(rules, "__len__") or not rules:
             raise ShapeError(f"a TS model needs a non-empty sequence of rules, got {rules!r}")
         for j, rule in enumerate(rules):
@@ -209,6 +215,14 @@ class TSModel:
         self.lpv = plant_lpv
         self.origin = origin  # the builder and what a certificate of the model covers (ts/origin.py)
         self.dt = T  # None: continuous time; T > 0: discrete
+        if uncertainty is not None and not isinstance(uncertainty, ParameterBox):
+            raise ArgumentTypeError(f"uncertainty must be a ParameterBox (the box the rules' vertices cover), got "
+                                    f"{type(uncertainty).__name__}; model builders take uncertainty={{name: "
+                                    "(lower, upper)}} and build it")
+        if uncertainty is not None and memberships is not None:
+            raise ParameterError("an uncertainty box makes the rules vertices with unknown weights: a model with "
+                                 "memberships cannot carry one (no law may schedule on the parameters)")
+        self.uncertainty = uncertainty  # the parameter box the rules' vertices cover (ts/uncertainty.py)
         self.info = MappingProxyType(self.info)  # read-only, like every other attribute from here on
         self._frozen = True
 
@@ -231,7 +245,7 @@ class TSModel:
     def from_matrices(cls, As, Bs=None, memberships: Callable | None = None, *, state_names=None,
                       input_names=None, labels=None, E=None, w_max=None, exact: bool = False,
                       region=None, pairs=None, max_active=None, normalize: bool = False,
-                      dt: float | None = None) -> "TSModel":
+                      dt: float | None = None, uncertainty: ParameterBox | None = None) -> "TSModel":
         """Rules given directly: as matrices, as (A, B) pairs, or as ``control.StateSpace``.
 
         Parameters
@@ -265,6 +279,11 @@ class TSModel:
             not sum to 1 are refused).
         dt : float, optional
             T > 0 s for discrete-time rules x(k+1) = A_j x(k) + B_j u(k); None (default): continuous time.
+        uncertainty : ParameterBox, optional
+            The box of plant parameters whose every point the rules (vertices,
+            no memberships) cover: you state that the matrices are multi-affine
+            in the parameters and the rules are the box's corners (see
+            :mod:`tsfuzzy.ts.uncertainty`); certificates name the box.
 
         Raises
         ------
@@ -292,7 +311,7 @@ class TSModel:
         rules = rules_from(As, Bs, labels, period=dt)
         return cls(rules, state_names=state_names, input_names=input_names, memberships=memberships,
                    kind="matrices", E=E, w_max=w_max, exact=exact, region=region, pairs=pairs,
-                   max_active=max_active, normalize=normalize, dt=dt)
+                   max_active=max_active, normalize=normalize, dt=dt, uncertainty=uncertainty)
 
     def rule(self, j: int) -> Rule:
         """Rule ``j`` (0-based; negative counts from the end), which knows the model's names.

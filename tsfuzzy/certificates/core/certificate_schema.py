@@ -29,7 +29,7 @@ __all__ = ["CERTIFICATE_FIELDS", "REPORT_FIELDS", "CERTIFICATE_SCHEMA", "SCHEMA_
 
 #: Version of the certificate file's layout (2: the evidence, the tsfuzzy version and a strict schema;
 #: 3: the certificate's family). A version-2 file still reads: :func:`upgrade_document`.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 
 _NUM_OR_NULL = {"type": ["number", "null"]}
@@ -40,7 +40,7 @@ _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
 CERTIFICATE_FIELDS: dict[str, dict] = {
     "schema_version": {"const": SCHEMA_VERSION},
     "tsfuzzy_version": {"type": "string", "description": "the tsfuzzy that made the certificate"},
-    "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov"]},
+    "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov", "parameter-dependent"]},
     "family": {"enum": list(FAMILY_NAMES),
                "description": "which LMIs the certificate solved and re-checks (its family)"},
     "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
@@ -74,6 +74,11 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
         _strict({"cost": _strict({"objective": {"enum": ["x0", "trace", "worst"]}, "x0": _nullable(_VECTOR),
                                   "bound": _NUMBER, "Q": _MATRIX, "R": _MATRIX, "meaning": {"type": "string"},
                                   "reference": {"type": "string"}})}, "guaranteed cost J <= bound (cost.py)"),
+        _strict({"parameter_dependent": _strict({
+            "form": {"enum": ["polya", "dilated"]}, "matrices": _MATRICES, "W": _nullable(_MATRIX),
+            "xi": _NUM_OR_NULL, "degree": {"type": "integer", "minimum": 0}, "decay_rate": _NUMBER,
+            "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+                "V = x^T P(alpha) x for every constant parameter of a box (parameter_dependent/pdlf.py)"),
         _strict({"discrete": _strict({"sampling_time": {"type": "number", "exclusiveMinimum": 0},
                                       "sigma": {"type": "number", "exclusiveMinimum": 0, "maximum": 1},
                                       "meaning": {"type": "string"}})},
@@ -93,7 +98,10 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
         "pairs": _nullable({"type": "array", "items": {"type": "array", "items": {"type": "integer"}}}),
         "memberships": {"type": ["string", "null"]},
         "disturbance": _nullable(_strict({"E": {"anyOf": [_MATRIX, _MATRICES]}, "w_max": _VECTOR})),
-        "info": {"type": "object", "description": "the model builder's own notes (open)"}}),
+        "info": {"type": "object", "description": "the model builder's own notes (open)"},
+        "uncertainty": _nullable({"type": "object", "minProperties": 1, "additionalProperties": _strict(
+            {"lower": _NUMBER, "upper": _NUMBER, "nominal": _NUMBER}),
+            "description": "the parameter box the rules' vertices cover (ts/uncertainty.py), name -> interval"})}),
     "diagnosis": _NAMES,
     "saturation": _nullable(_strict({
         "u_max": _VECTOR, "level": _NUMBER, "linear_level": _NUMBER, "auxiliary_gains": _MATRICES, "T": _VECTOR,
@@ -155,7 +163,10 @@ def _message(error) -> str:
 
 
 def _upgraded_certificate(doc: Any) -> Any:
-    if not isinstance(doc, dict) or doc.get("schema_version") != 2 or "family" in doc:
+    if not isinstance(doc, dict) or doc.get("schema_version") not in (2, 3):
+        return doc
+    version = doc["schema_version"]
+    if version == 2 and "family" in doc:
         return doc
     evidence = doc.get("evidence")
     lmis = evidence.get("lmis") if isinstance(evidence, dict) else None
@@ -163,15 +174,18 @@ def _upgraded_certificate(doc: Any) -> Any:
     out = {}
     for key, value in doc.items():
         out[key] = SCHEMA_VERSION if key == "schema_version" else value
-        if key == "kind":
+        if key == "kind" and version == 2:
             out["family"] = family
+        if key == "model" and isinstance(value, dict) and "uncertainty" not in value:  # version 4: the box, if any
+            out["model"] = dict(value, uncertainty=None)
     return out
 
 
 def upgrade_document(doc: Any) -> Any:
-    """A version-2 certificate document in the current layout: its family, which version 2 did not record.
+    """A version-2 or -3 certificate document in the current layout.
 
-    Version 2 carried the family only implicitly, in ``evidence.lmis`` (the LMIs re-checked) and in ``kind``
+    Version 4 added ``model.uncertainty`` (the parameter box a robust certificate covers; null for the
+    models of earlier files, which had none). Version 2 carried the family only implicitly, in ``evidence.lmis`` (the LMIs re-checked) and in ``kind``
     (a fuzzy Lyapunov function); it is read from there once, here, and carried by the value from then on.
     The certificates a design run's file nests (``comparisons``, ``final``) are upgraded too. Any other
     document is returned as it is (validation names what is wrong with it).

@@ -18,6 +18,7 @@ from ..._validation import check_degree, check_finite_array
 from ...exceptions import ShapeError
 from ...lmi.relaxations import get_relaxation
 from ...lmi.solvers import check_solver
+from ...ts.uncertainty import VARIATION
 from .arguments import check_model
 from .certificate import Certificate
 from .problem import Setup
@@ -127,10 +128,22 @@ def scope_of(ts):
     """What a certificate of ``ts`` is about: the scope its builder recorded (``ts.origin``), else by exactness."""
     origin = getattr(ts, "origin", None)
     if origin is not None:
-        return origin.scope
-    if ts.exact:
-        return "the plant, as represented exactly by the given rules"
-    return "the TS model as given (rules, memberships and any disturbance bound)"
+        scope = origin.scope
+    elif ts.exact:
+        scope = "the plant, as represented exactly by the given rules"
+    else:
+        scope = "the TS model as given (rules, memberships and any disturbance bound)"
+    return scope + uncertainty_scope(ts)
+
+
+def uncertainty_scope(ts) -> str:
+    """The scope's clause naming the parameter box the rules' vertices cover ("" for a model without one)."""
+    box = getattr(ts, "uncertainty", None)
+    if box is None:
+        return ""
+    given = "plant" not in ts.info  # no builder's record: the user stated that the rules are the box's vertices
+    return (f"; robust over the box {box.describe()}" + (" (the rules given as its vertices: your statement, not "
+                                                        "checked)" if given else "") + f": {VARIATION}")
 
 
 def start_level(x0, phi, P) -> float | None:
@@ -195,7 +208,8 @@ def model_info(ts):
             "memberships": None if ts.membership_check is None else ts.membership_check.describe(),
             "disturbance": None if ts.E is None else {"E": np.asarray(ts.E).tolist(),
                                                       "w_max": np.asarray(ts.w_max).tolist()},
-            "info": {k: v for k, v in ts.info.items() if isinstance(v, (int, float, str, dict, list))}}
+            "info": {k: v for k, v in ts.info.items() if isinstance(v, (int, float, str, dict, list))},
+            "uncertainty": None if getattr(ts, "uncertainty", None) is None else ts.uncertainty.to_dict()}
 
 
 def membership_scope(ts):

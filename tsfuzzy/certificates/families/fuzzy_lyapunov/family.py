@@ -19,7 +19,8 @@ _OPTIONS = ("membership_rate", "solver", "tolerance", "scale")
 def _options(req: Request) -> dict:
     lyap = req.get("lyapunov", "quadratic")
     if not isinstance(lyap, str) or lyap.lower() not in ("quadratic", "fuzzy"):
-        raise ParameterError(f'lyapunov must be "quadratic" (the default) or "fuzzy", got {lyap!r}')
+        raise ParameterError(f'lyapunov must be "quadratic" (the default), "fuzzy" or "parameter-dependent", '
+                             f'got {lyap!r}')
     if lyap.lower() == "quadratic":
         raise ParameterError(f"membership_rate={req['membership_rate']!r} applies to lyapunov='fuzzy' only (a "
                              "quadratic V has no membership rates); leave it out or set lyapunov='fuzzy'")

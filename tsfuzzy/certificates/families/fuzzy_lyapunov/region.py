@@ -242,7 +242,6 @@ def inner_matrix(P: np.ndarray) -> tuple[np.ndarray, float]:
     lam = max(float(np.linalg.eigvalsh(T.T @ Pk @ T).max()) for Pk in P)
     Phi = (1 + 1e-6) * lam * S
     Phi = (Phi + Phi.T) / 2
-    n = P.shape[1]
     margins = [definiteness_margin(Phi - Pk, None, rounding_error(np.abs(Phi) + np.abs(Pk)))
                for Pk in P]
     return Phi, float(min(margins))
