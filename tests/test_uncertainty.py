@@ -235,4 +235,8 @@ def test_the_robust_design_certifies_a_box_and_every_corner_agrees(tmp_path, cap
         ts = tsf.friction_disturbance_model(servo.with_parameters(**point), velocity_bound="auto")
         assert np.linalg.eigvals(ts.rules[0].A - ts.rules[0].B @ K).real.max() < 0
     assert main(["verify", str(out / "certificate.json")]) == 0
+    grid = json.loads((out / "robust.json").read_text())  # its [robustness] grid lies inside the box proved
+    assert grid["parameters"] == ["mass", "Fs"]
+    assert all(box.contains({"mass": m, "Fs": f}) for m in grid["values"][0] for f in grid["values"][1])
+    assert all(all(row) for row in grid["verified"])
     capsys.readouterr()

@@ -43,7 +43,8 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             gain_bound: float | None = None, shape: ArrayLike | None = None, explain: bool = True,
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
-            membership_rate: float | ArrayLike | str | None = None) -> Certificate:
+            membership_rate: float | ArrayLike | str | None = None,
+            norm_bounded: tuple | None = None) -> Certificate:
     """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
 
     Solves the LMIs of :mod:`tsfuzzy.certificates.families.pdc.formulation` with the
@@ -114,6 +115,10 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         V = x^T (sum_k alpha_k P_k) x for every *constant* parameter of the
         box, ``degree`` its Pólya degree in alpha, ``decay_rate`` as above
         (:mod:`tsfuzzy.certificates.families.parameter_dependent.pdlf`).
+    norm_bounded : (H, E), optional
+        The plant x' = sum_i h_i ((A_i + H F(t) E) x + B_i u) with F(t)
+        unknown, ||F(t)|| <= 1: the certificate holds for every such F
+        (S-procedure; :mod:`tsfuzzy.certificates.families.norm_bounded.lmis`).
     hinf : (C, D), optional
         The L2 gain (H-infinity) certificate instead: the smallest certified
         gamma with ||z||_2 <= gamma ||w||_2 from x(0) = 0, z = C x + D u (C a
@@ -146,7 +151,8 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                backend: str = "auto", saturation: ArrayLike | None = None, gain_bound: float | None = None,
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
-               membership_rate: float | ArrayLike | str | None = None) -> Design:
+               membership_rate: float | ArrayLike | str | None = None,
+               norm_bounded: tuple | None = None) -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -220,6 +226,9 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
         (:func:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov.synthesize_fuzzy`).
         "parameter-dependent" (a model with ``uncertainty``): one gain for every constant parameter of the
         box, by dilated LMIs (:func:`tsfuzzy.certificates.families.parameter_dependent.pdlf.synthesize_pdlf`).
+    norm_bounded : (H, E), optional
+        Gains for every uncertainty A_i + H F(t) E, ||F(t)|| <= 1
+        (:func:`tsfuzzy.certificates.families.norm_bounded.norm_bounded.synthesize_norm_bounded`).
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").

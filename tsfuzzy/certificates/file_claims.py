@@ -39,6 +39,7 @@ _PROVED: dict[str, frozenset] = {
     "cost": frozenset({"bounds:cost", "region_of_attraction"}),
     "discrete": frozenset({"decay_rate", "input_bound", "bounds:discrete"}),
     "parameter-dependent": frozenset({"decay_rate", "bounds:parameter_dependent"}),
+    "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
 }
 
 
@@ -156,6 +157,9 @@ def box_rows(cert: Certificate, data: Any) -> list:
     doc = model.get("uncertainty")
     if doc is None:
         return []
+    premise_of = (model.get("info") or {}).get("premise_of")
+    if premise_of is not None:  # one gain per premise: the law must not use the parameters
+        return [_tied_row(data.K, premise_of)]
     record = (model.get("info") or {}).get("plant")
     if record is None:
         return []
@@ -172,3 +176,18 @@ def box_rows(cert: Certificate, data: Any) -> list:
                                               and np.allclose(a, b, rtol=1e-12, atol=0.0))
                for a, b in zip(rebuilt, stored))
     return [RecheckRow.check(label, same)]
+
+
+def _tied_row(K, premise_of) -> RecheckRow:
+    """The rules of one premise share their gain at every parameter vertex (the law uses the premises only)."""
+    label = "the gains of each premise are the same at every parameter vertex (the law needs no parameter)"
+    try:
+        groups: dict[int, list[int]] = {}
+        for j, p in enumerate(premise_of):
+            groups.setdefault(int(p), []).append(j)
+        K = np.asarray(K, dtype=float)
+        ok = K.shape[0] == len(premise_of) and all(np.array_equal(K[js], np.broadcast_to(K[js[0]], K[js].shape))
+                                                   for js in groups.values())
+    except (TypeError, ValueError, IndexError):
+        ok = False
+    return RecheckRow.check(label, ok)

@@ -59,7 +59,8 @@ class UncertaintySpec:
 def parse_uncertainty(reader, spec: Any) -> UncertaintySpec:
     """Read [uncertainty]; it applies to a servo with a friction-bounds model only."""
     if spec.plant.type != "servo" or spec.model.type != "friction-bounds":
-        raise DesignFileError(f"{reader.path}: [uncertainty] applies to plant.type = 'servo' with model.type = 'friction-bounds' (the "
+        raise DesignFileError(f"{reader.path}: [uncertainty] applies to plant.type = 'servo' with model.type = "
+                              "'friction-bounds' (the "
                               f"servo's exact polytopic model, whose vertices cover the box), not to plant.type = "
                               f"{spec.plant.type!r}, model.type = {spec.model.type!r}")
     box = []

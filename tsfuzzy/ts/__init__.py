@@ -8,7 +8,8 @@ from .memberships import MembershipCheck
 from .model import Rule, RuleDiagnosis, TSModel, UncontrollableMode
 from .origin import ModelOrigin
 from .uncertainty import ParameterBox
+from .robust import uncertain_model
 
 __all__ = ["QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "RuleDiagnosis", "UncontrollableMode",
            "sector_model", "local_model", "check_region", "Enclosure", "enclose", "ThetaBounds",
-           "MembershipCheck", "ModelOrigin", "discretize", "ParameterBox"]
+           "MembershipCheck", "ModelOrigin", "discretize", "ParameterBox", "uncertain_model"]

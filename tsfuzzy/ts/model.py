@@ -134,6 +134,11 @@ class TSModel:
         as vertices with unknown weights, cover (set by builders that take
         ``uncertainty=``; see :mod:`tsfuzzy.ts.uncertainty`); certificates
         of the model name it in their scope.
+    premise_of : tuple of int or None
+        With memberships and a box (:func:`~tsfuzzy.uncertain_model`): rule
+        (k, i), premise i at parameter vertex k, has premise i; its
+        membership is h_i(x) alpha_k with alpha unknown, and every rule of
+        one premise shares the PDC gain K_i, so the law schedules on h only.
     dt : float or None
         None: a continuous-time model x' = sum_j h_j (A_j x + B_j u). T > 0 (seconds): a
         discrete-time model x(k+1) = sum_j h_j(x(k)) (A_j x(k) + B_j u(k)) sampled at period T
@@ -147,7 +152,8 @@ class TSModel:
                  region: dict | None = None, pairs=None, max_active: int | None = None,
                  E=None, w_max=None, info: dict | None = None, plant_lpv=None, normalize: bool = False,
                  origin: ModelOrigin | None = None, dt: float | None = None,
-                 structure_source: str | None = None, uncertainty: ParameterBox | None = None):
+                 structure_source: str | None = None, uncertainty: ParameterBox | None = None,
+                 premise_of: Sequence[int] | None = None):
         if isinstance(rules, (str, bytes)) or not hasattr(rules, "__len__") or not rules:
             raise ShapeError(f"a TS model needs a non-empty sequence of rules, got {rules!r}")
         for j, rule in enumerate(rules):
@@ -219,10 +225,18 @@ class TSModel:
             raise ArgumentTypeError(f"uncertainty must be a ParameterBox (the box the rules' vertices cover), got "
                                     f"{type(uncertainty).__name__}; model builders take uncertainty={{name: "
                                     "(lower, upper)}} and build it")
-        if uncertainty is not None and memberships is not None:
+        if uncertainty is not None and memberships is not None and premise_of is None:
             raise ParameterError("an uncertainty box makes the rules vertices with unknown weights: a model with "
-                                 "memberships cannot carry one (no law may schedule on the parameters)")
+                                 "memberships carries one only with premise_of (each rule's premise: the law "
+                                 "schedules on the premises, never on the parameters); tsf.uncertain_model builds it")
+        if premise_of is not None:
+            premise_of = tuple(check_integer(f"premise_of[{j}]", v, minimum=0, maximum=r - 1)
+                               for j, v in enumerate(premise_of))
+            if len(premise_of) != r or uncertainty is None or memberships is None:
+                raise ParameterError(f"premise_of needs one premise index per rule ({r}), memberships and an "
+                                     "uncertainty box")
         self.uncertainty = uncertainty  # the parameter box the rules' vertices cover (ts/uncertainty.py)
+        self.premise_of = premise_of  # rule -> its premise: rules of one premise share the PDC gain
         self.info = MappingProxyType(self.info)  # read-only, like every other attribute from here on
         self._frozen = True
 

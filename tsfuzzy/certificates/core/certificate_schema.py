@@ -74,6 +74,10 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
         _strict({"cost": _strict({"objective": {"enum": ["x0", "trace", "worst"]}, "x0": _nullable(_VECTOR),
                                   "bound": _NUMBER, "Q": _MATRIX, "R": _MATRIX, "meaning": {"type": "string"},
                                   "reference": {"type": "string"}})}, "guaranteed cost J <= bound (cost.py)"),
+        _strict({"norm_bounded": _strict({
+            "H": _MATRIX, "E": _MATRIX, "epsilon": {"type": "number", "exclusiveMinimum": 0},
+            "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+                "every norm-bounded uncertainty H F(t) E, ||F|| <= 1 (norm_bounded/norm_bounded.py)"),
         _strict({"parameter_dependent": _strict({
             "form": {"enum": ["polya", "dilated"]}, "matrices": _MATRICES, "W": _nullable(_MATRIX),
             "xi": _NUM_OR_NULL, "degree": {"type": "integer", "minimum": 0}, "decay_rate": _NUMBER,

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..._stability import is_stable_eigenvalue
 from ..._validation import check_degree, check_finite_array
-from ...exceptions import ShapeError
+from ...exceptions import ParameterError, ShapeError
 from ...lmi.relaxations import get_relaxation
 from ...lmi.solvers import check_solver
 from ...ts.uncertainty import VARIATION
@@ -106,8 +106,9 @@ def setup_for(ts, K, relaxation, degree):
         W = np.sqrt(q) * np.asarray(ts.w_max, dtype=float)
         if np.any(W <= 0):
             raise ShapeError("w_max must be > 0 for an invariant-ellipsoid certificate")
+    tied = getattr(ts, "premise_of", None) if K is None and not common else None  # a synthesis ties its gains
     return Setup(ts.As, ts.Bs, K, common, pairs, ts.max_active if ts.has_memberships else ts.n_rules, rel,
-                 int(degree), E, W)
+                 int(degree), E, W, tied)
 
 
 def check_gains(ts, gains):
@@ -116,9 +117,22 @@ def check_gains(ts, gains):
     K = check_finite_array("gains", gains)
     if K.ndim == 2:
         K = K[None]
-    if K.ndim != 3 or K.shape[1:] != (ts.n_inputs, ts.n_states) or K.shape[0] not in (1, ts.n_rules):
+    counts = (1, ts.n_rules) + (() if getattr(ts, "premise_of", None) is None else (max(ts.premise_of) + 1,))
+    if K.ndim != 3 or K.shape[1:] != (ts.n_inputs, ts.n_states) or K.shape[0] not in counts:
         raise ShapeError(f"gains must have shape ({ts.n_rules}, {ts.n_inputs}, {ts.n_states}) or "
                          f"({ts.n_inputs}, {ts.n_states}), found {np.shape(gains)}")
+    premise_of = getattr(ts, "premise_of", None)
+    if premise_of is not None:  # one gain per premise, the same at every parameter vertex
+        n_premises = max(premise_of) + 1
+        if K.shape[0] == n_premises and n_premises != ts.n_rules:
+            return K[list(premise_of)]
+        if K.shape[0] == ts.n_rules:
+            for i in range(n_premises):
+                group = K[[j for j, p in enumerate(premise_of) if p == i]]
+                if not np.array_equal(group, np.broadcast_to(group[0], group.shape)):
+                    raise ParameterError(f"gains: the rules of premise {i + 1} at different parameter vertices have "
+                                         "different gains; the law would need the unknown parameters: give one gain "
+                                         f"per premise ({n_premises}, {ts.n_inputs}, {ts.n_states})")
     if K.shape[0] > 1 and not ts.has_memberships:
         raise ShapeError("this TS model is a polytope without memberships: give one common gain (m, n)")
     return K
@@ -141,9 +155,15 @@ def uncertainty_scope(ts) -> str:
     box = getattr(ts, "uncertainty", None)
     if box is None:
         return ""
-    given = "plant" not in ts.info  # no builder's record: the user stated that the rules are the box's vertices
-    return (f"; robust over the box {box.describe()}" + (" (the rules given as its vertices: your statement, not "
-                                                        "checked)" if given else "") + f": {VARIATION}")
+    if "plant" in ts.info:  # a builder's record: the vertices proved to cover the box, rebuilt by verify
+        how = ""
+    elif "cover" in ts.info:
+        how = f" ({ts.info['cover']})"
+    else:
+        how = " (the rules given as its vertices: your statement, not checked)"
+    law = ("; the law schedules on the premises only (one gain per premise at every vertex)"
+           if getattr(ts, "premise_of", None) is not None else "")
+    return f"; robust over the box {box.describe()}{how}: {VARIATION}{law}"
 
 
 def start_level(x0, phi, P) -> float | None:

@@ -30,7 +30,7 @@ from ...exceptions import ParameterError
 __all__ = ["Family", "Request", "FAMILY_NAMES"]
 
 #: every family's name, in the order the entries try them (the last, "pdc", takes any call)
-FAMILY_NAMES = ("parameter-dependent", "fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
+FAMILY_NAMES = ("parameter-dependent", "norm-bounded", "fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
 
 
 def _is_default(value: Any, default: Any) -> bool:
@@ -124,6 +124,9 @@ class Family:
         Why a file of this family cannot be re-checked (when ``file_rows`` is None).
     reference : str
         The LMIs' source.
+    ties_gains : bool
+        Its synthesis ties the gains of the rules of one premise across parameter vertices
+        (``ts.premise_of``); a family that does not is refused such a model's synthesis.
     """
 
     name: str
@@ -136,6 +139,7 @@ class Family:
     file_rows: Callable[..., list] | None = None
     unchecked: str = ""
     reference: str = ""
+    ties_gains: bool = False
 
     def __post_init__(self):
         if self.name not in FAMILY_NAMES:
@@ -164,4 +168,9 @@ class Family:
     def run(self, request: Request) -> Any:
         """Refuse what does not apply, then certify or synthesize."""
         self.refuse_others(request)
+        if request.synthesis and getattr(request.ts, "premise_of", None) is not None and not self.ties_gains:
+            raise ParameterError(f"synthesis with {self.trigger} on a model with premises and parameter vertices "
+                                 "would give each vertex its own gain (a law that needs the unknown parameters); it "
+                                 "is implemented for the PDC family (decay rate, input/output bounds, the invariant "
+                                 "ellipsoid): synthesize without those options, or certify gains you give")
         return self.synthesize(request) if request.synthesis else self.certify(request)

@@ -30,6 +30,28 @@ class Setup:
     degree: int
     E: np.ndarray | None = None  # (r, n, q): one disturbance matrix per rule
     W: np.ndarray | None = None  # effective ellipsoid weight diag (q,)
+    gain_of: tuple | None = None  # rule j -> its gain's index (a model with premises and parameter vertices)
+
+    def gain_index(self, j: int) -> int:
+        """The gain rule j's law uses: 0 for a common gain, ``gain_of[j]`` for gains tied across parameter
+        vertices (the law uses the premise memberships only), else j."""
+        if self.common_gain:
+            return 0
+        return j if self.gain_of is None else int(self.gain_of[j])
+
+    def rule_gains(self, K):
+        """One gain per rule from the gains a synthesis found (tied gains repeated for each parameter vertex)."""
+        if K is None or self.gain_of is None or self.common_gain:
+            return K
+        K = np.asarray(K)
+        return K[list(self.gain_of)] if K.shape[0] == self.n_gains != self.r else K
+
+    @property
+    def n_gains(self) -> int:
+        """How many gains a synthesis finds (1, the premises', or one per rule)."""
+        if self.common_gain:
+            return 1
+        return self.r if self.gain_of is None else max(self.gain_of) + 1
 
     @property
     def r(self):

@@ -16,6 +16,7 @@ from .cost.family import FAMILY as COST
 from .discrete.family import FAMILY as DISCRETE
 from .fuzzy_lyapunov.family import FAMILY as FUZZY_LYAPUNOV
 from .hinf.family import FAMILY as HINF
+from .norm_bounded.family import FAMILY as NORM_BOUNDED
 from .parameter_dependent.family import FAMILY as PARAMETER_DEPENDENT
 from .pdc.family import FAMILY as PDC
 from .saturated.family import FAMILY as SATURATED
@@ -23,9 +24,9 @@ from .saturated.family import FAMILY as SATURATED
 __all__ = ["FAMILIES", "family_of", "by_name"]
 
 #: the families in the order the entries try them: the first whose ``applies`` is true takes the call
-#: (parameter-dependent first, by its own lyapunov value; then fuzzy Lyapunov, so that it refuses discrete models
+#: (parameter-dependent first, by its own lyapunov value; norm-bounded, by its own option; then fuzzy Lyapunov, so that it refuses discrete models
 #: itself; PDC last, it takes any call)
-FAMILIES: tuple[Family, ...] = (PARAMETER_DEPENDENT, FUZZY_LYAPUNOV, DISCRETE, COST, HINF, SATURATED, PDC)
+FAMILIES: tuple[Family, ...] = (PARAMETER_DEPENDENT, NORM_BOUNDED, FUZZY_LYAPUNOV, DISCRETE, COST, HINF, SATURATED, PDC)
 
 
 def by_name(name: str) -> Family:

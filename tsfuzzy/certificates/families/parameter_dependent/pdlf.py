@@ -57,6 +57,9 @@ def _check(ts, K, decay_rate, degree, tolerance, solver, synthesis):
         raise ParameterError("lyapunov='parameter-dependent' needs a model whose rules are the vertices of a "
                              "parameter box (a model built with uncertainty=...); this one has none, so its rules "
                              "are not constant parameters: use the quadratic certificate")
+    if ts.has_memberships:
+        raise ParameterError("lyapunov='parameter-dependent' is for a polytope of parameter vertices only (one gain, "
+                             "no memberships); this model has premise memberships: use the quadratic certificate")
     if ts.E is not None:
         raise ParameterError("lyapunov='parameter-dependent' certifies the decay rate of the undisturbed loop; this "
                              "model has a disturbance input (ts.E): build it without one, or use the quadratic "
@@ -163,7 +166,8 @@ def _certificate(ts, base, K, found: dict, outcome, seconds, lam, rows, worst) -
 def _failed(base, K, why, outcome, seconds, worst=None) -> Certificate:
     return Certificate(verified=False, status="not certified", reasons=(why,),
                        solver_status="not run" if outcome is None else outcome.solver_status,
-                       solver_group="not run" if outcome is None else outcome.group, solve_seconds=seconds, margin=None, verified_margin=worst, P=None,
+                       solver_group="not run" if outcome is None else outcome.group, solve_seconds=seconds,
+                       margin=None, verified_margin=worst, P=None,
                        gains=K, decay_rate=None, **base)
 
 

@@ -69,7 +69,8 @@ def _not_certified(spec: Spec, result, base: dict, ts=None) -> Certificate:
                        solver_group=out.group, solve_seconds=out.seconds,
                        margin=None if fail is None else fail.t,
                        verified_margin=None if fail is None else fail.worst,
-                       P=None if fail is None else fail.P, gains=None if fail is None else fail.K,
+                       P=None if fail is None else fail.P,
+                       gains=None if fail is None else spec.setup.rule_gains(fail.K),
                        decay_rate=None, conditions=() if fail is None else tuple(fail.rows),
                        scaling=result.scaling.to_dict(), **base)
 
@@ -98,7 +99,7 @@ def _input_bound_report(spec: Spec, P: np.ndarray, K: np.ndarray) -> dict:
 def _certified(ts, spec: Spec, result, base: dict, name: str, ob) -> Certificate:
     """The certificate of a re-checked point, with its bounds, notes and caveats."""
     best = result.best
-    P, K = best.P, best.K
+    P, K = best.P, spec.setup.rule_gains(best.K)
     notes, roa, bounds = [], None, None
     if spec.setup.ellipsoid:
         Pinv = np.linalg.inv(P)
@@ -158,6 +159,6 @@ FAMILY = Family(
     name="pdc", trigger="the PDC LMIs",
     takes={k: None for k in _OPTIONS + ("x0", "phi", "output_bound")},
     why_not="they belong to another certificate family", applies=lambda req: True,
-    certify=_certify, synthesize=_synthesize, file_rows=pdc_file_rows,
+    certify=_certify, synthesize=_synthesize, file_rows=pdc_file_rows, ties_gains=True,
     reference="H. O. Wang, K. Tanaka, M. F. Griffin, IEEE TFS 4(1), 1996; K. Tanaka, H. O. Wang, Fuzzy Control "
               "Systems Design and Analysis, Wiley 2001, ch. 3")

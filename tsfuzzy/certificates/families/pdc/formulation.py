@@ -112,8 +112,7 @@ def blocks(setup: Setup, As, Bs, K, E, V, Ms, alpha, bmat, G=None):
     ``G[i][j]`` may give the closed-loop matrices directly (cvxpy parameters in a sweep).
     """
 
-    def jj(j):
-        return 0 if setup.common_gain else j
+    jj = setup.gain_index
 
     def one(i, j, rate):
         if setup.analysis:
@@ -356,7 +355,7 @@ def build_problem(setup: Setup, scaling: Scaling, *, output=None, input_bound=No
     K = None if setup.K is None else setup.K / s[None, :, None] * d[None, None, :]
     # the disturbance is scaled too: w = W w~ with |w~| <= 1, so E~ = Ds^-1 E W and the weight is I
     E = None if setup.E is None else setup.E / d[None, :, None] * _weight(setup)[None, None, :]
-    n_gains = 1 if setup.common_gain else r
+    n_gains = setup.n_gains
     size = n + (E.shape[2] if E is not None else 0)
     slack_specs = setup.relaxation.slacks(r)
     opts = dict(output=output, input_bound=input_bound, x0=x0, phi=phi, eps=eps, output_bound=output_bound,
@@ -432,7 +431,7 @@ def build_center(setup: Setup, scaling: Scaling, alpha: float, tau: float, m_cap
     proves nothing by itself: :func:`recheck` decides, as for every point.
     """
     n, m, r = setup.n, setup.Bs.shape[2], setup.r
-    n_gains = 1 if setup.common_gain else r
+    n_gains = setup.n_gains
     As, Bs = scaling.rules(setup.As, setup.Bs)
     V = cp.Variable((n, n), symmetric=True, name="X")
     Ms = [cp.Variable((m, n), name=f"M{j + 1}") for j in range(n_gains)]
