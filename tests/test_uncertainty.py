@@ -112,7 +112,7 @@ def test_a_common_p_holds_at_every_sampled_weight_of_a_random_polytope():
 # --- the servo's vertices cover the box -----------------------------------------------------------------
 def test_the_servo_vertices_hold_the_matrices_of_every_parameter_in_the_box():
     servo = tsf.Servo.seed("lugre")
-    box = {"mass": (0.5, 2.0), "sigma2": (2.0, 6.0), "Fs": (10.0, 20.0), "sigma0": (5e3, 2e4)}
+    box = {"mass": (0.5, 2.0), "sigma2": (2.0, 6.0), "Fs": (10.0, 20.0), "vs": (5e-4, 2e-3)}
     ts = tsf.friction_disturbance_model(servo, setpoint_rate=0.02, velocity_bound="auto", uncertainty=box)
     assert ts.n_rules == 4 and ts.uncertainty.describe().startswith("mass in [0.5, 2]")
     assert float(ts.w_max[0]) == 20.0  # the friction bound at Fs's upper end
@@ -128,12 +128,30 @@ def test_the_servo_vertices_hold_the_matrices_of_every_parameter_in_the_box():
 
 @pytest.mark.parametrize("uncertainty, match", [
     ({"Fc": (8.0, 12.0)}, "velocity band"),
+    ({"sigma0": (5e3, 2e4)}, "constant sigma0 only"),  # a drifting sigma0 multiplies the bristle force at rest
+    ({"mass": (2.0, 3.0)}, "not about this servo"),  # the box must hold the servo it speaks of
     ({"Fs": (5.0, 20.0)}, "narrow the box"),  # Fs = 5 < Fc = 10 is no LuGre law
     ({"mass": (-1.0, 2.0)}, "narrow the box"),
 ])
 def test_servo_parameters_without_a_vertex_form_are_refused(uncertainty, match):
     with pytest.raises(ParameterError, match=match):
         tsf.friction_disturbance_model(tsf.Servo.seed("lugre"), velocity_bound="auto", uncertainty=uncertainty)
+
+
+@pytest.mark.parametrize("law, box", [("stribeck", {"mass": (0.5, 2.0), "Fs": (10.0, 20.0), "Fc": (8.0, 10.0)}),
+                                      ("coulomb", {"mass": (0.5, 2.0), "Fc": (5.0, 12.0)})])
+def test_static_friction_servos_take_a_box(law, box):
+    """Their karnopp_velocity is None by default (this crashed); the bound's parameter at its upper end."""
+    fr = tsf.Stribeck.seed() if law == "stribeck" else tsf.CoulombViscous.seed()
+    servo = tsf.Servo(fr, tsf.DCMotor.seed())
+    ts = tsf.friction_disturbance_model(servo, setpoint_rate=0.02, uncertainty=box)
+    assert ts.n_rules == 2 and float(ts.w_max[0]) == (20.0 if law == "stribeck" else 12.0)
+    columns = np.stack([np.concatenate([r.A.ravel(), E.ravel(), [1.0]]) for r, E in zip(ts.rules, ts.E_rules)], 1)
+    for point in ts.uncertainty.sample(50, seed=4):
+        one = tsf.friction_disturbance_model(servo.with_parameters(**point), setpoint_rate=0.02)
+        target = np.concatenate([one.rules[0].A.ravel(), one.E_rules[0].ravel(), [1.0]])
+        assert nnls(columns, target)[1] < 1e-9 * np.linalg.norm(target)
+        assert np.all(one.w_max <= ts.w_max + 1e-12)
 
 
 def test_an_uncertain_model_refuses_discretization_and_memberships():
@@ -155,7 +173,12 @@ def test_the_box_travels_in_the_certificate_file_and_verify_rechecks_it(tmp_path
     path = tmp_path / "c.json"
     path.write_text(json.dumps(doc))
     assert main(["verify", str(path)]) == 0
-    older = dict(doc, schema_version=3, model={k: v for k, v in doc["model"].items() if k != "uncertainty"})
+    lost = dict(doc, model={k: v for k, v in doc["model"].items() if k != "uncertainty"})
+    lost["model"]["uncertainty"] = None
+    path.write_text(json.dumps(lost))  # the box dropped while the scope still claims it
+    assert main(["verify", str(path)]) == 1
+    plain = json.loads(tsf.certify(tsf.TSModel.from_matrices([[[A]]], [[[B]]]), [[1.0]]).to_json())
+    older = dict(plain, schema_version=3, model={k: v for k, v in plain["model"].items() if k != "uncertainty"})
     path.write_text(json.dumps(older))  # a version-3 file (no box) reads as a model without one
     assert main(["verify", str(path)]) == 0
     assert tsf.Certificate.from_json(json.dumps(older)).model["uncertainty"] is None
@@ -236,6 +259,24 @@ def test_the_robust_design_certifies_a_box_and_every_corner_agrees(tmp_path, cap
         assert np.linalg.eigvals(ts.rules[0].A - ts.rules[0].B @ K).real.max() < 0
     assert main(["verify", str(out / "certificate.json")]) == 0
     grid = json.loads((out / "robust.json").read_text())  # its [robustness] grid lies inside the box proved
+    # a box widened in the file is caught however the rest is made to agree (the review's tampers)
+    wide = {"mass": {"lower": 0.1, "upper": 50.0, "nominal": 1.0}, "Fs": {"lower": 10.0, "upper": 1000.0,
+                                                                      "nominal": 15.0}}
+    old, new = box.describe(), tsf.ParameterBox.from_dict(wide).describe()
+    for drop_record in (False, True):
+        bad = json.loads(json.dumps(doc))
+        for c in (bad, bad["final"]["certificate"]):
+            c["model"]["uncertainty"] = wide
+            c["scope"] = c["scope"].replace(old, new)
+            if drop_record:
+                del c["model"]["info"]["plant"]
+        bad["verdict"]["line"] = bad["verdict"]["line"].replace(old, new)
+        (out / "bad.json").write_text(json.dumps(bad))
+        assert main(["verify", str(out / "bad.json")]) == 1
+    bad = json.loads(json.dumps(doc))
+    bad["verdict"]["line"] = bad["verdict"]["line"].replace(old, new)  # the verdict alone claims a wider box
+    (out / "bad.json").write_text(json.dumps(bad))
+    assert main(["verify", str(out / "bad.json")]) == 1
     assert grid["parameters"] == ["mass", "Fs"]
     assert all(box.contains({"mass": m, "Fs": f}) for m in grid["values"][0] for f in grid["values"][1])
     assert all(all(row) for row in grid["verified"])

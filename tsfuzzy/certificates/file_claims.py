@@ -155,19 +155,35 @@ def box_rows(cert: Certificate, data: Any) -> list:
 
     model = cert.model or {}
     doc = model.get("uncertainty")
-    if doc is None:
-        return []
-    premise_of = (model.get("info") or {}).get("premise_of")
+    scope = cert.scope or ""
+    if doc is None:  # a scope that names a box the file does not hold claims what nothing here proves
+        return [RecheckRow.check("the scope names no parameter box (the file holds none)", False)] \
+            if "robust over the box" in scope else []
+    try:
+        box = ParameterBox.from_dict(doc)
+    except TsfuzzyError as exc:
+        return [RecheckRow.check(f"model/uncertainty is a parameter box ({exc})", False)]
+    info = model.get("info") or {}
+    record = info.get("plant")
+    if record is not None:
+        how = ""
+    elif isinstance(info.get("cover"), str):
+        how = f" ({info['cover']})"
+    else:
+        how = " (the rules given as its vertices: your statement, not checked)"
+    rows = [RecheckRow.check(f"the scope names the file's box {box.describe()}"
+                             + (", and that its cover is not proved" if how else ""),
+                             f"robust over the box {box.describe()}{how}:" in scope)]
+    premise_of = info.get("premise_of")
     if premise_of is not None:  # one gain per premise: the law must not use the parameters
-        return [_tied_row(data.K, premise_of)]
-    record = (model.get("info") or {}).get("plant")
+        rows.append(_tied_row(data.K, premise_of))
     if record is None:
-        return []
+        return rows
     label = "the rules are the vertices of the stated box, rebuilt from the file's plant record"
     try:
         ts = model_from_record(record, ParameterBox.from_dict(doc))
     except TsfuzzyError as exc:
-        return [RecheckRow.check(f"{label} ({exc})", False)]
+        return rows + [RecheckRow.check(f"{label} ({exc})", False)]
     rebuilt = [np.asarray(ts.As, dtype=float), np.asarray(ts.Bs, dtype=float),
                None if ts.E_rules is None else np.asarray(ts.E_rules, dtype=float),
                None if ts.w_max is None else np.asarray(ts.w_max, dtype=float)]
@@ -175,7 +191,7 @@ def box_rows(cert: Certificate, data: Any) -> list:
     same = all((a is None and b is None) or (a is not None and b is not None and a.shape == b.shape
                                               and np.allclose(a, b, rtol=1e-12, atol=0.0))
                for a, b in zip(rebuilt, stored))
-    return [RecheckRow.check(label, same)]
+    return rows + [RecheckRow.check(label, same)]
 
 
 def _tied_row(K, premise_of) -> RecheckRow:

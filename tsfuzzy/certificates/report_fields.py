@@ -191,6 +191,20 @@ def _verdict_rows(verdict: dict, doc: dict, cert: Certificate) -> tuple[list, li
         rows.append(_row("verdict/certified is the file's verified", verdict["certified"] is bool(cert.verified)))
     if "conditional" in verdict:
         rows.append(_row("verdict/conditional is the certificate's", verdict["conditional"] is cert.conditional))
+    line = verdict.get("line")
+    box = (cert.model or {}).get("uncertainty")
+    if isinstance(line, str) and (box is not None or "for every parameter in" in line):
+        from ..ts.uncertainty import ParameterBox
+        from ..exceptions import TsfuzzyError
+
+        try:
+            named = f"for every parameter in {ParameterBox.from_dict(box).describe()}" if box is not None else None
+        except TsfuzzyError:
+            named = None
+        says = "for every parameter in" in line
+        rows.append(_row("verdict/line names the file's parameter box (and only when certified)",
+                         (named is not None and named in line) if (says or cert.verified and box is not None)
+                         else True))
     validation = doc.get("validation") or {}
     if "validation" in verdict and "verdict" in validation:
         rows.append(_row("verdict/validation is the validation's verdict", verdict["validation"] == validation["verdict"]))

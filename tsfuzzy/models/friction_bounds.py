@@ -174,8 +174,10 @@ def friction_disturbance_model(servo: Servo, *, setpoint_rate: float | None = No
                    origin=ModelOrigin("friction_disturbance_model", "plant", FRICTION_BOUNDS_SCOPE))
 
 
-#: Parameters that enter no matrix and no bound of the model (any value is covered), per friction law.
-_UNUSED = {LuGre: ("sigma0", "vs", "delta"), Stribeck: ("Fc", "vs", "delta"), CoulombViscous: ()}
+#: Parameters that enter no matrix and no bound of the model (any value is covered, also varying in time), per
+#: friction law. LuGre's sigma0 is not one: |sigma0 z| <= Fs is invariant for a constant sigma0 only (at rest z
+#: stays, and a growing sigma0 multiplies the bristle force), so a box over it would not cover a drifting one.
+_UNUSED = {LuGre: ("vs", "delta"), Stribeck: ("Fc", "vs", "delta"), CoulombViscous: ()}
 #: The parameter whose upper end bounds the friction disturbance (monotone), per friction law.
 _BOUND = {LuGre: "Fs", Stribeck: "Fs", CoulombViscous: "Fc"}
 
@@ -198,11 +200,16 @@ def uncertain_vertices(servo: Servo, uncertainty: Mapping[str, Any] | ParameterB
       model at the interval's upper end holds every smaller value (the
       disturbance sets are nested); the lower end is checked to give a
       friction law (Fs >= Fc);
-    - parameters that enter nothing (LuGre's ``sigma0``, ``vs``, ``delta``;
-      Stribeck's ``Fc``, ``vs``, ``delta``): any value is covered.
+    - parameters that enter nothing (LuGre's ``vs``, ``delta``; Stribeck's
+      ``Fc``, ``vs``, ``delta``): any value is covered, also drifting (the
+      bounds hold for any g(v) <= Fs).
 
     ``Fc`` and ``sigma1`` of LuGre friction set the velocity band and the
-    shape of the bristle bound (not monotone in them): they are refused.
+    shape of the bristle bound (not monotone in them), and ``sigma0`` enters
+    the bristle bound's invariance (true for a constant sigma0 only): they
+    are refused. The box must hold the servo's own values as its nominal
+    point (the plant record, which ``tsfuzzy verify`` rebuilds the vertices
+    from, is this servo).
     The rules are the product of the delta vertices and the corners of the
     (mass, sigma2) box, each with its own E; the certificate of one gain and
     one P at every vertex holds for the parameters constant or varying in
@@ -211,20 +218,31 @@ def uncertain_vertices(servo: Servo, uncertainty: Mapping[str, Any] | ParameterB
     Raises
     ------
     ParameterError
-        An unknown or refused parameter, an empty interval, a box that misses
-        the servo's own value, or a corner that gives no friction law.
+        An unknown or refused parameter, an empty interval, a box whose
+        nominal is not the servo's own value, or a corner that gives no
+        friction law.
     """
     if not isinstance(servo, Servo):
         raise ArgumentTypeError(f"friction_disturbance_model needs a Servo, got {type(servo).__name__}")
     fr = servo.friction
     law = type(fr)
-    nominal = {"mass": float(servo.mass), **{f.name: float(getattr(fr, f.name)) for f in fields(fr)}}
+    nominal = {"mass": float(servo.mass), **{f.name: float(getattr(fr, f.name)) for f in fields(fr)
+                                             if isinstance(getattr(fr, f.name), (int, float))}}
     box = uncertainty if isinstance(uncertainty, ParameterBox) else ParameterBox.of(uncertainty, nominal)
+    for name, lo, hi, nom in zip(box.names, box.lower, box.upper, box.nominal):
+        own = nominal.get(name)
+        if own is not None and not (lo <= own <= hi and nom == own):
+            raise ParameterError(f"uncertainty[{name!r}] = ({lo:g}, {hi:g}) (nominal {nom:g}) is not about this "
+                                 f"servo's {name} = {own:g}: the box must hold the servo's own value as its nominal "
+                                 "(the certificate and its plant record speak of this servo); build the servo with "
+                                 "a value inside the box (Servo.with_parameters)")
     allowed = ("mass", "sigma2", _BOUND[law]) + _UNUSED[law]
     for name in box.names:
         if name not in allowed:
             why = ("it sets the velocity band and the bristle bound's shape, which are not monotone in it"
-                   if name in ("Fc", "sigma1") else "the model has no vertex form for it")
+                   if name in ("Fc", "sigma1") else
+                   "the bristle bound |sigma0 z| <= Fs holds for a constant sigma0 only, and a box covers "
+                   "parameters that drift" if name == "sigma0" else "the model has no vertex form for it")
             raise ParameterError(f"uncertainty[{name!r}]: {why}; give it as a number (the servo's own) or use "
                                  f"one of {list(allowed)} for {law.__name__} friction")
     for corner in box.corners():  # every corner must be a servo (Fs >= Fc, sigma2 >= 0, mass > 0)

@@ -30,6 +30,7 @@ from ...core.certificate import Certificate
 from ...core.common import Design, base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
 from ...core.evidence import Evidence, _names_and_units
 from ...core.verify import check_negative, rounding_error
+from ....ts.uncertainty import VARIATION
 from .lmis import REFERENCE, analysis_blocks, dilated_blocks
 
 __all__ = ["certify_pdlf", "synthesize_pdlf", "recheck_analysis", "recheck_dilated", "XIS", "SCOPE"]
@@ -175,8 +176,7 @@ def _base(ts, K, args):
     setup = setup_for(ts, K, "polya", args.degree)
     reasons, diagnosis = necessary_conditions(ts, K, K is None)
     base = base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="parameter-dependent")
-    base = dict(base, kind="parameter-dependent", scope=base["scope"].split("; robust over")[0]
-                + f"; robust over the box {ts.uncertainty.describe()}: {SCOPE}")
+    base = dict(base, kind="parameter-dependent", scope=base["scope"].replace(VARIATION, SCOPE))
     return base, reasons
 
 
