@@ -111,3 +111,57 @@ def test_the_file_rechecks_the_tie(tmp_path, capsys):
     path.write_text(json.dumps(doc))
     assert main(["verify", str(path)]) == 1
     assert "the gains of each premise are the same" in capsys.readouterr().out
+
+
+# --- a factory plant's [uncertainty] in a design file -------------------------------------------------------------
+FACTORY_DESIGN = """name = "robust_factory"
+[plant]
+factory = "robust_plant:build"
+parameters = {a = 1.0}
+[model]
+type = "factory"
+[gains]
+method = "synthesis"
+decay_rate = 0.2
+[uncertainty]
+a = [0.5, 1.5]
+interior = 2
+[validation]
+t_final = 4.0
+"""
+
+
+def test_a_factory_plant_is_certified_over_its_box_and_run_at_its_corners(tmp_path, capsys):
+    """tests/robust_plant.py: x2' = a sin(x1) - x2 + u, a in [0.5, 1.5]; the corners' models joined, one gain
+    per premise; checked at 500 random (a, x1) by He(P G) < 0 with the premises' memberships (numpy)."""
+    import importlib.util
+    import shutil
+    from pathlib import Path
+
+    source = Path(__file__).with_name("robust_plant.py")
+    spec = importlib.util.spec_from_file_location("robust_plant_here", source)
+    robust_plant = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(robust_plant)
+    shutil.copy(source, tmp_path / "robust_plant.py")
+    (tmp_path / "robust.toml").write_text(FACTORY_DESIGN)
+    out = tmp_path / "o"
+    assert main(["design", str(tmp_path / "robust.toml"), "--out", str(out)]) == 0
+    assert "certified for every parameter in a in [0.5, 1.5]" in capsys.readouterr().out
+    doc = json.loads((out / "certificate.json").read_text())
+    runs = doc["validation"]["runs"]
+    assert {r["parameters"]["a"] for r in runs} >= {0.5, 1.5} and all(r["verdict"] == "agrees" for r in runs)
+    K, P = np.asarray(doc["gains"]), np.asarray(doc["P"])
+    assert K.shape[0] == 4 and np.array_equal(K[0], K[2]) and np.array_equal(K[1], K[3])
+    rng = np.random.default_rng(3)
+    Bf = np.array([[0.0], [1.0]])
+    for _ in range(500):
+        a, x1 = rng.uniform(0.5, 1.5), rng.uniform(-1.0, 1.0)
+        _, ts = robust_plant.build(a)
+        hh = robust_plant.h(np.array([x1, 0.0]))
+        G = sum(hh[i] * hh[j] * (ts.rules[i].A - Bf @ K[j]) for i in range(2) for j in range(2))
+        assert np.linalg.eigvalsh(P @ G + G.T @ P).max() < 0
+    assert main(["verify", str(out / "certificate.json")]) == 0
+    bad = FACTORY_DESIGN.replace("parameters = {a = 1.0}", "parameters = {a = 2.0}")
+    (tmp_path / "robust.toml").write_text(bad)
+    assert main(["design", str(tmp_path / "robust.toml"), "--out", str(out)]) == 2
+    assert "needs the factory's nominal value" in capsys.readouterr().err

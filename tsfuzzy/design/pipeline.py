@@ -30,7 +30,7 @@ from .cost_design import cost_comparison, cost_weights
 from .registry import model_builder, plant_builder
 from .robustness import run_robustness
 from .spec import DesignSpec, check_x0_in_region
-from .uncertainty import largest_certified_box, validate_over_box
+from .uncertainty import at_parameters, box_of, factory_model, largest_certified_box, validate_over_box
 from .validation import run_validation
 
 __all__ = ["DesignResult", "run_design", "SEED_TSLQR"]
@@ -230,6 +230,15 @@ def _check_lengths(spec: DesignSpec, plant, ts: TSModel | None = None) -> None:
         check_x0_in_region(spec, ts)  # every method that uses x0, before any solve
 
 
+def _factory_plant(spec: DesignSpec) -> Callable[[dict], Plant]:
+    """point -> the factory's plant with those keyword arguments (the validation at a box's corners)."""
+    def plant_at(point: dict) -> Plant:
+        s = at_parameters(spec, point)
+        return plant_builder(s).build(s).plant
+
+    return plant_at
+
+
 def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, *,
                executor: Any = None) -> DesignResult:
     """Run every stage of ``spec``; bad values raise DesignFileError, a failed certificate does not.
@@ -261,6 +270,14 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     _check_lengths(spec, plant)
     models = model_builder(spec)
     ts = models.build(spec, built)
+
+    def build_model(s):  # the design's model of the file ``s`` (a factory's at other parameters)
+        return models.build(s, plant_builder(s).build(s))
+
+    plant_at = None
+    if spec.uncertainty is not None and spec.plant.type == "factory":  # its corners joined (tsf.uncertain_model)
+        ts = factory_model(spec, box_of(spec, plant), build_model)
+        plant_at = _factory_plant(spec)
     if spec.model.dt is not None:  # a digital PDC: the model sampled with a zero-order hold per rule
         ts = discretize(ts, spec.model.dt)
     timings["model"] = time.perf_counter() - t0
@@ -269,7 +286,7 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     t0 = time.perf_counter()
     found = None
     if spec.uncertainty is not None and spec.uncertainty.search == "largest":
-        found = largest_certified_box(spec, plant, ts, _gains_and_certificate)
+        found = largest_certified_box(spec, plant, ts, _gains_and_certificate, build_model)
         ts, gains, cert = found.ts if found.ts is not None else ts, found.gains, found.certificate
         say(f"uncertainty: {found.message} ({len(found.steps)} syntheses)")
     else:
@@ -291,7 +308,7 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     if K is not None and np.all(np.isfinite(K)) and ts.uncertainty is not None:
         sim, sims, rows, summary = validate_over_box(spec, plant, ts, K, cert, models.controller, final=final,
                                                      setpoints=built.tracks_setpoints, executor=executor,
-                                                     progress="validation" if bars else False)
+                                                     progress="validation" if bars else False, plant_at=plant_at)
     elif K is not None and np.all(np.isfinite(K)):
         sim, sims, rows, summary = run_validation(spec, plant, ts, models.controller(ts, K, plant), cert, final=final,
                                                   setpoints=built.tracks_setpoints, executor=executor,

@@ -37,8 +37,11 @@ TABLES: dict[str, str] = {
     "validation": "The simulations of the true nonlinear plant under the designed law, judged against what "
                   "the certificate claims.",
     "robustness": "The design's gains certified again at every point of a grid of plant parameters.",
-    "uncertainty": "Servo parameters known to an interval: one certificate for every parameter in the box (the "
-                   "friction-bounds model's rules become the box's vertices), validated at its corners and inside.",
+    "uncertainty": "Plant parameters known to an interval: one certificate for every parameter in the box, "
+                   "validated at its corners and inside. A servo's friction-bounds model takes mass and friction "
+                   "fields (its rules become the box's vertices); a plant.factory takes its keyword arguments, "
+                   "each with its nominal value in plant.parameters (its models at the corners are joined by "
+                   "tsf.uncertain_model: premises for the law, corners for nobody).",
 }
 
 #: one sentence or two per key: what it does and when it applies

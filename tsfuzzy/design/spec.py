@@ -111,9 +111,9 @@ CHOICES = {
 
 
 class _Reader:
-    def __init__(self, path, table, data):
+    def __init__(self, path, table, data, extra=frozenset()):
         self.path, self.table, self.data = path, table, data
-        unknown = set(data) - ALLOWED[table]
+        unknown = set(data) - ALLOWED[table] - set(extra)  # extra: keys a table takes from another (a factory's)
         for key in sorted(unknown):
             if (table, key) in RENAMED:
                 raise DesignFileError(f"{path}: {table}.{key} is {RENAMED[table, key]} now; rename the key")
@@ -306,9 +306,12 @@ def load_design(path) -> DesignSpec:
     top = _Reader(path, "", raw)
     name = top.get("name", str, path.stem)
     tables = {}
-    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness", "uncertainty"):
+    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness"):
         tables[t] = _Reader(path, t, top.get(t, dict, {}, required=t in ("model", "gains")))
     plant = _plant_spec(tables["plant"])
+    # a factory's [uncertainty] names its keyword arguments (plant.parameters holds their nominal values)
+    tables["uncertainty"] = _Reader(path, "uncertainty", top.get("uncertainty", dict, {}),
+                                    extra=set(plant.parameters or {}) if plant.factory else frozenset())
     m = tables["model"]
     model = ModelSpec(m.get("type", str, required=True), m.get("region", dict), m.get("points", dict),
                       m.get("membership", str, "triangular"), m.get("theta_max_deg", float, 60.0, positive=True),
