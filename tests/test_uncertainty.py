@@ -14,13 +14,20 @@ import json
 
 import numpy as np
 import pytest
-from scipy.optimize import nnls
+from scipy.optimize import lsq_linear
 
 import tsfuzzy as tsf
 from tsfuzzy.cli.main import main
 from tsfuzzy.exceptions import ArgumentTypeError, DesignFileError, ParameterError
 
 A, B, D = 1.0, 2.0, 0.5  # x' = (a + delta) x + b u, |delta| <= d: robustly stabilizing iff k > (a + d) / b = 0.75
+
+
+def _hull_residual(columns, target) -> float:
+    """|columns w - target| for the best w >= 0 (scipy's bounded least squares; its nnls stops at its
+    iteration limit on these rank-deficient columns with scipy 1.12)."""
+    fit = lsq_linear(columns, target, bounds=(0.0, np.inf), method="bvls", tol=1e-14)
+    return float(np.linalg.norm(columns @ fit.x - target))
 
 
 def scalar_model(d: float = D):
@@ -121,8 +128,7 @@ def test_the_servo_vertices_hold_the_matrices_of_every_parameter_in_the_box():
         one = tsf.friction_disturbance_model(servo.with_parameters(**point), setpoint_rate=0.02,
                                              velocity_bound="auto")
         target = np.concatenate([one.rules[0].A.ravel(), one.E_rules[0].ravel(), [1.0]])
-        weights, residual = nnls(columns, target)
-        assert residual < 1e-9 * np.linalg.norm(target), point
+        assert _hull_residual(columns, target) < 1e-9 * np.linalg.norm(target), point
         assert np.all(one.w_max <= ts.w_max + 1e-12) and one.region == ts.region
 
 
@@ -150,7 +156,7 @@ def test_static_friction_servos_take_a_box(law, box):
     for point in ts.uncertainty.sample(50, seed=4):
         one = tsf.friction_disturbance_model(servo.with_parameters(**point), setpoint_rate=0.02)
         target = np.concatenate([one.rules[0].A.ravel(), one.E_rules[0].ravel(), [1.0]])
-        assert nnls(columns, target)[1] < 1e-9 * np.linalg.norm(target)
+        assert _hull_residual(columns, target) < 1e-9 * np.linalg.norm(target)
         assert np.all(one.w_max <= ts.w_max + 1e-12)
 
 

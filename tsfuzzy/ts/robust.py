@@ -17,7 +17,7 @@ in the parameters (:mod:`tsfuzzy.ts.uncertainty`). A builder of the
 library that proves it says so (:func:`tsfuzzy.friction_disturbance_model`
 with ``uncertainty=``); for a ``build`` of yours it is checked at sampled
 parameters inside the box (each rule's (A, B, E) a convex combination of
-the corners', nonnegative least squares), refused where it fails, and the
+the corners', bounded least squares), refused where it fails, and the
 certificate's scope says it was sampled, not proved.
 """
 
@@ -44,13 +44,15 @@ def _data(ts: TSModel, i: int) -> np.ndarray:
 
 def _covered(corners: list, point: TSModel, i: int) -> float:
     """The relative residual of rule i of ``point`` as a convex combination of the corners' rule i."""
-    from scipy.optimize import nnls
+    from scipy.optimize import lsq_linear
 
     cols = np.stack([np.concatenate([_data(c, i), [1.0]]) for c in corners], 1)
     target = np.concatenate([_data(point, i), [1.0]])
     scale = max(float(np.abs(cols).max()), 1.0)
-    _, residual = nnls(cols / scale, target / scale)
-    return float(residual)
+    # bounded least squares (BVLS): the corners' columns are often rank-deficient, where scipy's nnls may stop
+    # at its iteration limit (measured with scipy 1.12)
+    fit = lsq_linear(cols / scale, target / scale, bounds=(0.0, np.inf), method="bvls", tol=1e-14)
+    return float(np.linalg.norm((cols @ fit.x - target) / scale))
 
 
 def _same_structure(models: list, box: ParameterBox, corners: list) -> None:
@@ -159,7 +161,7 @@ def uncertain_model(build: Callable[[dict], TSModel], box: ParameterBox, *, samp
              for k, ts in enumerate(models) for i in range(r)]
     E = None if base.E is None else np.array([np.asarray(ts.E_rules)[i] for ts in models for i in range(r)])
     info = dict(base.info, uncertainty=box.describe(), premise_of=[k % r for k in range(p * r)],
-                cover=f"the corners' cover of the box checked at {int(samples)} sampled parameters (nonnegative "
+                cover=f"the corners' cover of the box checked at {int(samples)} sampled parameters (bounded "
                       "least squares), not proved")
     common: dict[str, Any] = dict(state_names=base.state_names, input_names=base.input_names, kind=base.kind,
                                   exact=base.exact, region=base.region, E=E, w_max=w_max, info=info,
