@@ -18,7 +18,12 @@ What comes out:
   C = I, D = 0 and the model's state and input names;
 - :func:`to_iosystem`: a plant (or TS model) in closed loop with a tsfuzzy
   controller as a ``control.NonlinearIOSystem``, which
-  ``control.input_output_response`` simulates.
+  ``control.input_output_response`` simulates;
+- :func:`pdc_iosystem`: the PDC law alone, from the measured state to u, as
+  python-control's controller object: a static-gain ``StateSpace`` for one
+  gain, a static ``NonlinearIOSystem`` otherwise, with ``dt = T`` for a
+  digital law (a discrete model's period, or the period of a sampled-data
+  certificate).
 
 python-control is imported only inside the functions that build its objects
 (``import tsfuzzy`` stays fast); a ``StateSpace`` is recognized without
@@ -45,7 +50,7 @@ if TYPE_CHECKING:  # annotations only: no imports at run time
 from .ts.statespace import as_ts_model, is_statespace, rule_to_statespace, rules_from, statespace_parts
 
 __all__ = ["is_statespace", "statespace_parts", "rules_from", "rule_to_statespace", "as_ts_model", "ts_plant",
-           "to_iosystem", "initial_state"]
+           "to_iosystem", "initial_state", "pdc_iosystem"]
 
 def ts_plant(ts: Any, *, position_state: str | None = None) -> Plant:
     """A TS model (or ``control.StateSpace``) as a plant for :func:`tsfuzzy.simulate`.
@@ -225,3 +230,65 @@ def to_iosystem(plant: Plant | TSModel | Any, controller: Controller | Callable[
     states = [*plant.state_names, *(f"controller.{s}" for s in ctrl.state_names)]
     return control.NonlinearIOSystem(update, output, inputs=[f"d_{s}" for s in plant.input_names],
                                      outputs=outputs, states=states, name=name)
+
+
+def pdc_iosystem(ts: Any, gains: ArrayLike, *, dt: float | None = None, name: str = "pdc") -> Any:
+    """The PDC law u = -sum_j h_j(x) K_j x as a python-control system from the state to the input.
+
+    Parameters
+    ----------
+    ts : TSModel
+        The model whose memberships the law uses (and whose state and input names it takes).
+    gains : array_like
+        (r, m, n) PDC gains or (m, n) one gain, as :func:`tsfuzzy.certify` takes them.
+    dt : float, optional
+        The sampling period of a digital law: the system is discrete-time with this ``dt`` (the law is
+        evaluated at the samples and held; e.g. ``cert.bounds["sampled_data"]["sampling_period"]`` of a
+        sampled-data certificate). Default: the model's own ``ts.dt`` (a model from
+        :func:`tsfuzzy.discretize`), else continuous time.
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.StateSpace or control.NonlinearIOSystem
+        No states; inputs the model's states, outputs its inputs. One gain (or one rule): the
+        ``StateSpace`` with D = -K; several: a static ``NonlinearIOSystem``.
+
+    Raises
+    ------
+    ShapeError
+        Gains of the wrong shape, or not finite.
+    ParameterError
+        A ``dt`` that is not a positive finite number, or that differs from a discrete model's own.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ts = tsf.TSModel.from_matrices([[[0.0]]], [[[1.0]]])
+    >>> law = tsf.pdc_iosystem(ts, [[1.0]], dt=0.5)
+    >>> float(law.D[0, 0]), law.dt
+    (-1.0, 0.5)
+    """
+    import control
+
+    from .controllers.pdc import PDC
+    from .simulation.sampled import check_period
+
+    law = PDC(ts, gains)
+    own = getattr(ts, "dt", None)
+    period = own if dt is None else check_period(dt)
+    if own is not None and abs(period - own) > 1e-12 * own:
+        raise ParameterError(f"dt={dt!r} is not the period of this discrete-time model (dt={own:g} s)")
+    inputs, outputs = list(ts.state_names), list(ts.input_names)
+    tdt = 0 if period is None else float(period)
+    n, m = ts.n_states, ts.n_inputs
+    if law.gains.shape[0] == 1:
+        return control.ss(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), -law.gains[0], dt=tdt,
+                          inputs=inputs, outputs=outputs, name=name)
+
+    def output(t, x, u, params):
+        h = ts.memberships(np.asarray(u, dtype=float)[None])[0]
+        return -np.einsum("j,jmn,n->m", h, law.gains, np.asarray(u, dtype=float))
+
+    return control.NonlinearIOSystem(None, output, inputs=inputs, outputs=outputs, dt=tdt, name=name)

@@ -44,7 +44,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
             membership_rate: float | ArrayLike | str | None = None,
-            norm_bounded: tuple | None = None) -> Certificate:
+            norm_bounded: tuple | None = None, sampling_period: float | None = None) -> Certificate:
     """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
 
     Solves the LMIs of :mod:`tsfuzzy.certificates.families.pdc.formulation` with the
@@ -119,6 +119,13 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         The plant x' = sum_i h_i ((A_i + H F(t) E) x + B_i u) with F(t)
         unknown, ||F(t)|| <= 1: the certificate holds for every such F
         (S-procedure; :mod:`tsfuzzy.certificates.families.norm_bounded.lmis`).
+    sampling_period : float, optional
+        T: the gains run as a digital law on the continuous model, the
+        state and the premises sampled at instants at most T apart (any
+        sequence) and the input held between them; the certificate holds
+        for every such sampling (the input-delay approach;
+        :mod:`tsfuzzy.certificates.families.sampled_data.lmis`). The largest
+        T: :func:`tsfuzzy.max_sampling_period`.
     hinf : (C, D), optional
         The L2 gain (H-infinity) certificate instead: the smallest certified
         gamma with ||z||_2 <= gamma ||w||_2 from x(0) = 0, z = C x + D u (C a
@@ -152,7 +159,7 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
                membership_rate: float | ArrayLike | str | None = None,
-               norm_bounded: tuple | None = None) -> Design:
+               norm_bounded: tuple | None = None, sampling_period: float | None = None) -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -229,6 +236,9 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
     norm_bounded : (H, E), optional
         Gains for every uncertainty A_i + H F(t) E, ||F(t)|| <= 1
         (:func:`tsfuzzy.certificates.families.norm_bounded.norm_bounded.synthesize_norm_bounded`).
+    sampling_period : float, optional
+        Gains for the sampled-data loop with gaps up to T on the continuous
+        model (:func:`tsfuzzy.certificates.families.sampled_data.sampled.synthesize_sampled`).
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").

@@ -40,7 +40,13 @@ _PROVED: dict[str, frozenset] = {
     "discrete": frozenset({"decay_rate", "input_bound", "bounds:discrete"}),
     "parameter-dependent": frozenset({"decay_rate", "bounds:parameter_dependent"}),
     "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
+    "sampled-data": frozenset({"decay_rate", "bounds:sampled_data", "region_of_attraction"}),
 }
+
+
+#: the families whose V is not x^T P x, with the kind their files state
+_OWN_KIND = {"parameter-dependent": ("parameter-dependent", "V = x^T P(alpha) x"),
+             "sampled-data": ("lyapunov-krasovskii", "V = x^T P x + T int int x'^T R x'")}
 
 
 def _claims(cert: Certificate) -> list[str]:
@@ -55,10 +61,11 @@ def unproved_claims(cert: Certificate, family: str) -> list:
     proved = _PROVED.get(family, frozenset())
     false = [f"the file claims {name.replace(':', ' ')}, which a {family!r} certificate does not prove (nothing "
              "re-checks it)" for name in _claims(cert) if name not in proved]
-    if family == "parameter-dependent":  # V = x^T P(alpha) x, its own kind
-        if cert.kind != "parameter-dependent":
-            false.append(f"the file's kind {cert.kind!r} does not match its evidence (the parameter-dependent LMIs "
-                         "certify V = x^T P(alpha) x: kind 'parameter-dependent')")
+    if family in _OWN_KIND:  # a V that is not x^T P x: its own kind
+        kind, what = _OWN_KIND[family]
+        if cert.kind != kind:
+            false.append(f"the file's kind {cert.kind!r} does not match its evidence (the {family} LMIs certify "
+                         f"{what}: kind {kind!r})")
     elif cert.kind not in ("quadratic-stability", "invariant-ellipsoid"):  # every other family's V is x^T P x
         false.append(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs certify a "
                      "quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')")

@@ -191,6 +191,9 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
         design = synthesize(ts, lyapunov="fuzzy", membership_rate=_rate(g.membership_rate, ts, spec, "gains"),
                             scale=g.scale)
         return design.gains, design.certificate
+    if g.sampling_period is not None:  # a held law on the continuous model (input-delay approach)
+        design = synthesize(ts, sampling_period=g.sampling_period, decay_rate=g.decay_rate)
+        return design.gains, design.certificate
     if g.method == "synthesis":
         design = synthesize(ts, g.relaxation, degree=g.degree, decay_rate=g.decay_rate, input_bound=g.input_bound,
                             x0=g.x0, phi=g.phi, output=c.output, scale=g.scale, **_saturation_options(g))

@@ -103,6 +103,11 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
     ("gains", "saturation"): "u_max: the actuator clips at +-u_max and the saturated loop is certified "
                              "(generalized sector condition); the validation's actuator clips there too.",
     ("gains", "gain_bound"): "kappa: ||K_j||_2 <= kappa for every rule's gain (saturated synthesis).",
+    ("gains", "sampling_period"): "T (s): the gains run as a digital law on the continuous model (state and "
+                                  "premises sampled at most T apart, the input held); synthesized and certified "
+                                  "for every such sampling (input-delay approach), the validation runs the held "
+                                  "law on the continuous plant and judges it. Synthesis on a model without a "
+                                  "disturbance, no other requirement.",
     ("gains", "scale"): "Balance states and inputs before solving the LMIs (false solves them in the file's "
                         "units).",
     ("gains", "objective"): "What the guaranteed-cost synthesis minimizes: the bound from x0, the trace of P, or "

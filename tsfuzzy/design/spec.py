@@ -26,7 +26,8 @@ Layout::
                    relaxation; degree; decay_rate = number | "max"; input_bound; x0; phi;
                    saturation = u_max (the actuator clips at it: the saturated loop is certified);
                    gain_bound = kappa (||K_j||_2 <= kappa); scale = true | false (the LMIs' state scaling,
-                   default true; false solves in the user's units)
+                   default true; false solves in the user's units); sampling_period = T (s: the held law
+                   certified on the continuous model, gaps between samples <= T; see tsfuzzy.design.toolbox_keys)
     [reference]    rate = rho (servo): the validation's setpoints move from 0 as a SetpointRamp at
                    |r'| = rho (at most model.setpoint_rate, the rate the certificate covers)
     [certificate]  relaxation; degree; decay_rate; output (a state name); compare = ["pid", "rulewise-lqr"];
@@ -85,7 +86,7 @@ ALLOWED = {
     "model": {"type", "region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate",
               "velocity_bound", "dt"},
     "gains": {"method", "Q", "R", "relaxation", "degree", "decay_rate", "input_bound", "x0", "phi", "saturation",
-              "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate"},
+              "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate", "sampling_period"},
     "reference": {"rate"},
     "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate"},
     "validation": {"setpoints", "initial_states", "t_final", "method", "step", "n_points", "u_max"},
@@ -220,6 +221,7 @@ class GainsSpec:
     hinf: tuple | None = None  # (C, D): the L2 gain from w to z = C x + D u
     lyapunov: str = "quadratic"  # or "fuzzy" (with membership_rate)
     membership_rate: object = None  # phi: a number, one per rule, or "max"
+    sampling_period: float | None = None  # T: a held law on the continuous model, gaps <= T
 
 
 @dataclass(frozen=True)
@@ -322,13 +324,15 @@ def load_design(path) -> DesignSpec:
     if model.type == "local" and not model.points:
         raise m._err("points", "is required for a local model")
     g = tables["gains"]
+    lyapunov, membership_rate = parse_lyapunov(g)
     gains = GainsSpec(g.get("method", str, required=True), _number_list(g, "Q"), _number_list(g, "R"),
                       g.get("relaxation", str, "wtg1996"), g.get("degree", int, 1, minimum=0, maximum=MAX_DEGREE),
                       g.number_or_max("decay_rate"),
                       g.get("input_bound", float, None, positive=True), _number_list(g, "x0", depth=(1,)),
                       g.get("phi", float, None, positive=True), g.get("saturation", float, None, positive=True),
                       g.get("gain_bound", float, None, positive=True), g.get("scale", bool, True),
-                      g.get("objective", str), parse_hinf(g), *parse_lyapunov(g))
+                      g.get("objective", str), parse_hinf(g), lyapunov, membership_rate,
+                      g.get("sampling_period", float, None, positive=True))
     if gains.method != "synthesis" and (gains.Q is None or gains.R is None):
         raise g._err("Q", "and gains.R are required for "
                      + ("rule-wise LQR" if gains.method == "rulewise-lqr" else "a guaranteed-cost design"))

@@ -22,6 +22,14 @@ it refuses, by name, every key these designs would not use:
   ``"tanaka1998"``), and the validation runs the sampled law on the continuous
   plant (``simulate(..., dt=T)``); not with a disturbance model,
   rule-wise LQR (continuous-time Riccati gains), or a saturating actuator;
+* ``gains.sampling_period = T`` (s, ``method = "synthesis"``): gains for the
+  held law on the *continuous* model, with the state and the premises
+  sampled at instants at most T apart (:func:`tsfuzzy.synthesize` with
+  ``sampling_period=T``, the input-delay approach); the validation runs
+  ``simulate(..., dt=T)`` on the continuous plant and judges each run. Not
+  with ``model.dt`` (that discretizes the model instead), a disturbance
+  model (``friction-bounds``), bounds, x0, saturation, an L2
+  gain, a fuzzy Lyapunov function or parameter uncertainty;
 * ``lyapunov = "fuzzy"`` with ``membership_rate = phi`` (a number > 0, one
   per rule, or ``"max"``): a fuzzy (membership-dependent) Lyapunov function
   V = x^T (sum_k h_k P_k) x, conditional on |dh_k/dt| <= phi_k
@@ -73,6 +81,7 @@ def check_toolbox_keys(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
     """
     method = spec.gains.method
     _check_fuzzy(spec, m, g, c)
+    _check_sampled(spec, m, g, c, v)
     if g.given("objective") and method != "guaranteed-cost":
         raise g._err("objective", f"applies to gains.method = 'guaranteed-cost' only, not to {method!r}")
     if method == "guaranteed-cost":
@@ -97,9 +106,47 @@ def check_toolbox_keys(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
         if g.given(key):
             raise g._err(key, "does not apply with model.dt: the saturated loop's LMIs are "
                               "continuous-time")
+    _one_period_at_least(spec, v, T, "model.dt")
+
+
+def _one_period_at_least(spec: Any, v: Any, T: float, key: str) -> None:
+    """The validation must last at least one sampling period (``key`` = T)."""
     if T > spec.validation.t_final:
         raise v._err("t_final", f"= {spec.validation.t_final:g} s is shorter than one sampling period "
-                                f"(model.dt = {T:g} s)")
+                                f"({key} = {T:g} s)")
+
+
+#: the keys of ``[gains]`` a sampled-data synthesis does not combine with its LMIs
+_NOT_WITH_SAMPLED = ("relaxation", "degree", "input_bound", "x0", "phi", "saturation", "gain_bound",
+                     "scale", "hinf", "lyapunov", "membership_rate")
+
+
+def _check_sampled(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
+    """Refuse what a sampled-data design would not use (see the module notes)."""
+    T = spec.gains.sampling_period
+    if T is None:
+        return
+    if spec.gains.method != "synthesis":
+        raise g._err("sampling_period", f"applies to gains.method = 'synthesis' only, not to "
+                                        f"{spec.gains.method!r}")
+    if m.given("dt"):
+        raise m._err("dt", "does not apply with gains.sampling_period: model.dt discretizes the model (a "
+                           "certificate of the discrete model), gains.sampling_period certifies the held law on the "
+                           "continuous one; keep one")
+    if spec.model.type == "friction-bounds":
+        raise m._err("type", "= 'friction-bounds' has a disturbance E w, which the sampled-data certificate does "
+                             "not cover yet (it states stability of the undisturbed loop)")
+    for key in _NOT_WITH_SAMPLED:
+        if g.given(key):
+            raise g._err(key, "does not apply with gains.sampling_period: the sampled-data LMIs are not combined "
+                              "with other requirements")
+    if spec.gains.decay_rate == "max":
+        raise g._err("decay_rate", "= \"max\" is not available with gains.sampling_period: give a rate >= 0")
+    for key in ("output", "lyapunov"):
+        if c.given(key):
+            raise c._err(key, "does not apply with gains.sampling_period (the sampled-data certificate states "
+                              "stability and a decay rate only)")
+    _one_period_at_least(spec, v, T, "gains.sampling_period")
 
 
 def parse_hinf(g: Any) -> tuple | None:

@@ -157,6 +157,13 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     roa = cert.region_of_attraction
     if not roa or roa["level"] <= 0:
         return Claim("model only", P, idx=idx, text="no region of attraction: the certificate covers no plant run")
+    if cert.family == "sampled-data":  # x^T P x <= V(t) <= V(0) = x0^T P x0 (the state held before t = 0)
+        T = float(cert.bounds["sampled_data"]["sampling_period"])
+        rate = float(cert.decay_rate or 0.0)
+        return Claim("decay", P, rate, float(roa["level"]), idx, text=(
+            f"x(t)^T P x(t) <= x0^T P x0 exp(-2 * {rate:.4g} t) at all t for x0 with x0^T P x0 <= {fmt_down(float(roa['level']))} (the "
+            f"region-of-attraction estimate), under the law sampled every {T:g} s and held (P bounds the "
+            "certified functional V from below, and V(0) = x0^T P x0)"))
     if cert.family == "fuzzy-lyapunov":  # V non-quadratic: P (= P_hi) only says who is covered
         fc, text = fuzzy_claim(ts, cert)
         return Claim("fuzzy", P, 0.0, float(roa["level"]), idx, text=text, fuzzy=fc)
@@ -449,6 +456,13 @@ def _simulate_runs(plant, controller, v, runs, opts, setpoints, rate, executor, 
         return None, sweep(one, [(r, x0) for r, x0, _ in runs], executor=executor, progress=progress, chunksize=1)
 
 
+def jittered_instants(T: float, t_final: float, seed: int = 0) -> np.ndarray:
+    """Sampling instants from 0 with gaps drawn uniformly in [T/2, T] (seeded: the same runs every time)."""
+    rng = np.random.default_rng(seed)
+    gaps = rng.uniform(T / 2, T, int(np.ceil(2 * t_final / T)) + 1)
+    return np.concatenate([[0.0], np.cumsum(gaps)])
+
+
 def run_validation(spec, plant, ts, controller, cert, final=None, *, setpoints: bool = False, executor: Any = None,
                    progress: bool | str = False):
     """Simulate every validation run and judge it; returns (batch simulation or None, per-run sims, rows, summary).
@@ -469,10 +483,19 @@ def run_validation(spec, plant, ts, controller, cert, final=None, *, setpoints: 
     opts: dict[str, Any] = dict(method=v.method, n_points=v.n_points, u_max=u_lim)
     if getattr(ts, "dt", None) is not None:  # the digital PDC, held between samples
         opts["dt"] = float(ts.dt)
+    elif cert.verified and cert.family == "sampled-data":  # the certified held law, at its longest period
+        opts["dt"] = float(cert.bounds["sampled_data"]["sampling_period"])
     if v.method == "rk4":
         opts["step"] = v.step or 1e-4
         opts["max_steps"] = int(np.ceil(v.t_final / opts["step"])) + 1
     batch, sims = _simulate_runs(plant, controller, v, runs, opts, setpoints, rate, executor, progress)
+    if cert.verified and cert.family == "sampled-data":  # the claim is for every sequence of gaps <= T: jitter too
+        T = opts["dt"]
+        instants = jittered_instants(T, v.t_final)
+        _, more = _simulate_runs(plant, controller, v, runs, dict(opts, sample_times=instants), setpoints, rate,
+                                 executor, progress)
+        runs = runs + [(r, x, f"{src}; jittered sampling, gaps {T / 2:g}-{T:g} s") for r, x, src in runs]
+        sims = list(sims) + list(more)
     rows = []
     for (r, x0, source), s in zip(runs, sims):
         verdict, detail, nums = judge(claim, plant, s, x0, r, limited=u_lim is not None, limit=u_lim, final=final)

@@ -16,12 +16,36 @@ from ..exceptions import ParameterError
 from .checks import positive_number
 from .methods import integrate
 
-__all__ = ["check_period", "check_sampled_controller", "integrate_sampled"]
+__all__ = ["check_period", "check_sample_times", "check_sampled_controller", "integrate_sampled"]
 
 
 def check_period(dt) -> float:
     """simulate's sampling period ``dt`` in s, or ParameterError: not a positive finite number."""
     return positive_number("dt", dt, what="a positive finite sampling period in s")
+
+
+def check_sample_times(sample_times, period: float | None, t_final: float) -> np.ndarray:
+    """simulate's ``sample_times``: finite, increasing, starting at 0, gaps <= ``period`` (required); those up to
+    t_final, or ParameterError saying which rule fails."""
+    if period is None:
+        raise ParameterError("sample_times= needs dt= (the longest gap between two samples): a law held between "
+                             "samples")
+    try:
+        s = np.asarray(sample_times, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"sample_times must be a list of numbers (s), got {sample_times!r}") from None
+    if s.ndim != 1 or s.size == 0 or not np.all(np.isfinite(s)):
+        raise ParameterError(f"sample_times must be a non-empty 1-D list of finite times (s), got shape {s.shape}")
+    if s[0] != 0.0 or np.any(np.diff(s) <= 0):
+        raise ParameterError("sample_times must start at 0 and increase strictly (the law samples at t = 0 first)")
+    s = s[s < t_final]
+    gaps = np.diff(np.append(s, t_final))
+    long = gaps > period * (1 + 1e-12)
+    if np.any(long):
+        k = int(np.argmax(long))
+        raise ParameterError(f"sample_times has a gap of {gaps[k]:.6g} s after t = {s[k]:.6g} s, longer than "
+                             f"dt = {period:g} s (the longest gap the law allows); add instants up to t_final")
+    return s
 
 
 def check_sampled_controller(T: float, ctrl) -> None:
@@ -34,10 +58,15 @@ def check_sampled_controller(T: float, ctrl) -> None:
             "form (a discretization of its own) tsfuzzy does not choose for you")
 
 
-def _output_times(t_final: float, T: float, n_points: int) -> tuple[np.ndarray, np.ndarray]:
-    """(output times, period edges): the user's grid merged with every sample k T <= t_final."""
-    n_samples = int(np.floor(t_final / T * (1 + 1e-12)))
-    samples = np.arange(n_samples + 1) * T
+def _output_times(t_final: float, T: float, n_points: int,
+                  instants: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(output times, period edges): the user's grid merged with every sample k T <= t_final (or the instants
+    given)."""
+    if instants is not None:
+        samples = np.asarray(instants, dtype=float)
+    else:
+        n_samples = int(np.floor(t_final / T * (1 + 1e-12)))
+        samples = np.arange(n_samples + 1) * T
     edges = samples if samples[-1] >= t_final * (1 - 1e-12) else np.append(samples, t_final)
     edges[-1] = t_final
     grid = np.linspace(0.0, t_final, n_points)
@@ -63,14 +92,15 @@ def _segment(method, rhs, y, times, *, dt, rtol, atol, max_steps, max_abs):
 
 
 def integrate_sampled(method, plant, ctrl, ref, limit, y0, t_final: float, T: float, n_points: int, *, dt, rtol,
-                      atol, max_steps, max_abs):
+                      atol, max_steps, max_abs, instants: np.ndarray | None = None):
     """Period-by-period integration under a zero-order-held law: (t, Y, u_commanded, failure).
 
     ``Y`` has shape (len(t), N, n); ``u_commanded`` (len(t), N, m) is the held command at each output
     time (the value computed at the last sample at or before it). The plant sees
-    ``clip(u_commanded, -limit, limit)`` when ``limit`` is set.
+    ``clip(u_commanded, -limit, limit)`` when ``limit`` is set. ``instants``: the sampling instants (checked
+    by :func:`check_sample_times`) instead of k T.
     """
-    times, edges = _output_times(t_final, T, n_points)
+    times, edges = _output_times(t_final, T, n_points, instants)
     n = plant.n_states
     y = np.asarray(y0, dtype=float)
     ts, Ys, Us = [], [], []
@@ -100,7 +130,7 @@ def integrate_sampled(method, plant, ctrl, ref, limit, y0, t_final: float, T: fl
             break
     t_out, Y, U = np.concatenate(ts), np.concatenate(Ys), np.array(np.concatenate(Us))
     if failure is None and len(t_out) and abs(t_out[-1] - t_final) <= 1e-12 * t_final \
-            and abs(t_final / T - round(t_final / T)) <= 1e-9:  # t_final is a sample: the law acts there too
+            and instants is None and abs(t_final / T - round(t_final / T)) <= 1e-9:  # t_final is a sample too
         r = tuple(np.broadcast_to(v, (y.shape[0],)) for v in ref.evaluate(t_final))
         U[-1] = np.broadcast_to(ctrl.output(t_final, y[:, :n], y[:, n:], r), U[-1].shape)
     return t_out, Y, U, failure

@@ -14,7 +14,7 @@ from .checks import check_times, check_u_max
 from .batch import batch_integrator
 from .methods import METHODS, integrate
 from .reference import as_reference
-from .sampled import check_period, check_sampled_controller, integrate_sampled
+from .sampled import check_period, check_sample_times, check_sampled_controller, integrate_sampled
 from .result import Simulation
 
 if TYPE_CHECKING:  # for the annotations only: no new imports at run time
@@ -82,7 +82,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
              method: str = "lsoda", step: float | None = None, rtol: float = 1e-6,
              atol: ArrayLike | None = None, n_points: int = 2001, max_abs: float = 1e8,
              max_steps: int = 500_000, fast: bool = True, u_max: ArrayLike | None = None,
-             dt: float | None = None, executor: Any = None) -> Simulation:
+             dt: float | None = None, sample_times: ArrayLike | None = None, executor: Any = None) -> Simulation:
     """Simulate ``plant`` in closed loop with ``controller`` from 0 to ``t_final``.
 
     The controller's own states (integrators, filters, prefilters) are
@@ -139,6 +139,10 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         (Before tsfuzzy 0.2, ``dt`` was the rk4 step and the period
         ``sample_time``; ``sample_time=`` is refused, and so is ``dt`` with
         method "rk4" but no ``step``, which is how the old rk4 call reads.)
+    sample_times : array_like, optional
+        With ``dt``: the sampling instants themselves (aperiodic sampling,
+        jitter): increasing, the first 0, no gap longer than ``dt``; instants
+        past ``t_final`` are ignored, and the last one is held to the end.
     executor : None, concurrent.futures.Executor or dask.distributed.Client
         Run a batch as chunks of members on this executor, as in
         :func:`tsfuzzy.sweep` (e.g. ``ProcessPoolExecutor(2)``); the chunks
@@ -178,6 +182,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
                              "step= for the integrator, and dt= only for a law held between samples")
     period = None if dt is None else check_period(dt)  # the digital law's; ``step`` is the integrator's
     t_final, step, n_points = check_times(t_final, method, step, n_points, max_steps, rtol)
+    instants = None if sample_times is None else check_sample_times(sample_times, period, t_final)
     if period is not None and period > t_final:
         raise ParameterError(f"dt={dt!r} s is longer than t_final={t_final:g} s: the law would be "
                              "evaluated once, at t = 0, and held for the whole run; give dt <= t_final")
@@ -243,7 +248,7 @@ def simulate(plant: Plant, controller: Controller | Callable[..., Any] | None = 
         else:  # a sampled law held between samples (sampled.py)
             t, Y, u_held, failure = integrate_sampled(method, plant, ctrl, ref, limit, y0, t_final, period, n_points,
                                                       dt=step, rtol=rtol, atol=atol, max_steps=max_steps,
-                                                      max_abs=max_abs)
+                                                      max_abs=max_abs, instants=instants)
     _check_divergence(t, Y, names, max_abs, failure)
 
     x, xc = Y[..., :n], Y[..., n:]

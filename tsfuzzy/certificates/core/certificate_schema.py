@@ -40,7 +40,8 @@ _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
 CERTIFICATE_FIELDS: dict[str, dict] = {
     "schema_version": {"const": SCHEMA_VERSION},
     "tsfuzzy_version": {"type": "string", "description": "the tsfuzzy that made the certificate"},
-    "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov", "parameter-dependent"]},
+    "kind": {"enum": ["quadratic-stability", "invariant-ellipsoid", "fuzzy-lyapunov", "parameter-dependent",
+                      "lyapunov-krasovskii"]},
     "family": {"enum": list(FAMILY_NAMES),
                "description": "which LMIs the certificate solved and re-checks (its family)"},
     "verified": {"type": "boolean", "description": "set only by the numpy re-check of every LMI"},
@@ -78,6 +79,10 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "H": _MATRIX, "E": _MATRIX, "epsilon": {"type": "number", "exclusiveMinimum": 0},
             "meaning": {"type": "string"}, "reference": {"type": "string"}})},
                 "every norm-bounded uncertainty H F(t) E, ||F|| <= 1 (norm_bounded/norm_bounded.py)"),
+        _strict({"sampled_data": _strict({
+            "sampling_period": {"type": "number", "exclusiveMinimum": 0}, "P2": _MATRIX, "P3": _MATRIX,
+            "R": _MATRIX, "S": _MATRIX, "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+                "a held PDC law, gaps between samples <= sampling_period (sampled_data/sampled.py)"),
         _strict({"parameter_dependent": _strict({
             "form": {"enum": ["polya", "dilated"]}, "matrices": _MATRICES, "W": _nullable(_MATRIX),
             "xi": _NUM_OR_NULL, "degree": {"type": "integer", "minimum": 0}, "decay_rate": _NUMBER,

@@ -1,0 +1,1 @@
+"""Sampled-data PDC certificates on the continuous model (the input-delay approach)."""
