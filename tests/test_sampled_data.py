@@ -23,6 +23,7 @@ from tsfuzzy.cli.main import main
 from tsfuzzy.exceptions import ParameterError
 
 from .test_design_files import DESIGNS, assert_refused
+from .test_uncertain_model import FACTORY_DESIGN
 
 _PS = (DESIGNS / "pendulum_sampled.toml").read_text()
 
@@ -219,6 +220,47 @@ def test_the_file_is_rechecked_and_a_longer_period_fails(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_a_scope_that_claims_more_than_the_lmis_fails(tmp_path, capsys):
+    """A second period appended to a sampled-data scope, or a sampled-data clause appended to a continuous PDC
+    certificate's scope: both claim a law the file's LMIs do not prove, and verify fails."""
+    ts = tsf.TSModel.from_matrices([[[0.0]]], [[[1.0]]])
+    path = tmp_path / "c.json"
+    sampled = tsf.certify(ts, [[1.0]], sampling_period=0.5)
+    doc = json.loads(sampled.to_json())
+    doc["scope"] += "; and t_(k+1) - t_k <= 5 s"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 1
+    continuous = json.loads(tsf.certify(ts, [[1.0]]).to_json())
+    continuous["scope"] += "; " + sampled.scope[sampled.scope.index("under the sampled-data law"):]
+    path.write_text(json.dumps(continuous))
+    assert main(["verify", str(path)]) == 1
+    capsys.readouterr()
+
+
+def test_tied_gains_of_an_uncertain_model():
+    """Premises for the law, parameter vertices for nobody: one gain per premise, synthesized for the sampled loop
+    and checked, for every vertex, on each frozen (rule, gain) pair's exact sampled loop."""
+    B = np.array([[0.0], [1.0]])
+
+    def build(p):
+        A = [np.array([[p["a"], 1.0], [-1.0 + 2 * p["a"], -1.0]]), np.array([[p["a"] - 1.0, 1.0], [2.0, -0.5]])]
+        return tsf.TSModel.from_matrices(A, [B], memberships=_h)
+
+    ts = tsf.uncertain_model(build, tsf.ParameterBox.of({"a": (0.0, 1.0)}, {"a": 0.5}))
+    design = tsf.synthesize(ts, sampling_period=0.1)
+    assert design.verified, design.certificate.reasons
+    K = np.asarray(design.gains)
+    premise_of = list(ts.premise_of)
+    assert all(np.array_equal(K[j], K[premise_of.index(premise_of[j])]) for j in range(ts.n_rules))  # tied
+    law = tsf.pdc_iosystem(ts, K[[premise_of.index(p) for p in sorted(set(premise_of))]], dt=0.1)
+    assert law.dt == 0.1
+    for A, Bi, Kj in zip(ts.As, ts.Bs, K):
+        M = np.zeros((3, 3))
+        M[:2, :2], M[:2, 2:] = A, Bi
+        E = expm(M * 0.1)
+        assert max(abs(np.linalg.eigvals(E[:2, :2] - E[:2, 2:] @ Kj))) < 1
+
+
 def test_what_the_family_refuses():
     ts = tsf.TSModel.from_matrices([[[0.0]]], [[[1.0]]])
     with pytest.raises(ParameterError, match="saturation"):
@@ -285,6 +327,8 @@ def test_the_sampled_pendulum_design_is_judged_on_the_continuous_plant(tmp_path,
     (_PS.replace("sampling_period = 0.05", "sampling_period = 10.0"), "shorter than one sampling period"),
     (_PS.replace('method = "synthesis"', 'method = "rulewise-lqr"\nQ = [1, 1]\nR = [1]'),
      "gains.sampling_period applies to gains.method = 'synthesis' only"),
+    (FACTORY_DESIGN.replace("decay_rate = 0.2", "decay_rate = 0.2\nsampling_period = 0.1"),
+     "gains.sampling_period does not apply with an [uncertainty] table"),
     ("[model]\ntype = 'friction-bounds'\n[gains]\nmethod = 'synthesis'\nsampling_period = 0.01\n",
      "model.type = 'friction-bounds' has a disturbance E w, which the sampled-data certificate does not cover"),
 ])

@@ -240,7 +240,8 @@ def pdc_iosystem(ts: Any, gains: ArrayLike, *, dt: float | None = None, name: st
     ts : TSModel
         The model whose memberships the law uses (and whose state and input names it takes).
     gains : array_like
-        (r, m, n) PDC gains or (m, n) one gain, as :func:`tsfuzzy.certify` takes them.
+        (r, m, n) PDC gains or (m, n) one gain, as :func:`tsfuzzy.certify` takes them (for a model with
+        premises and parameter vertices, one gain per premise too).
     dt : float, optional
         The sampling period of a digital law: the system is discrete-time with this ``dt`` (the law is
         evaluated at the samples and held; e.g. ``cert.bounds["sampled_data"]["sampling_period"]`` of a
@@ -275,7 +276,11 @@ def pdc_iosystem(ts: Any, gains: ArrayLike, *, dt: float | None = None, name: st
     from .controllers.pdc import PDC
     from .simulation.sampled import check_period
 
-    law = PDC(ts, gains)
+    K = np.asarray(gains, dtype=float)
+    premise_of = getattr(ts, "premise_of", None)
+    if premise_of is not None and K.ndim == 3 and K.shape[0] == max(premise_of) + 1 != ts.n_rules:
+        K = K[list(premise_of)]  # one gain per premise, the same at each of its parameter vertices
+    law = PDC(ts, K)
     own = getattr(ts, "dt", None)
     period = own if dt is None else check_period(dt)
     if own is not None and abs(period - own) > 1e-12 * own:

@@ -69,6 +69,9 @@ def unproved_claims(cert: Certificate, family: str) -> list:
     elif cert.kind not in ("quadratic-stability", "invariant-ellipsoid"):  # every other family's V is x^T P x
         false.append(f"the file's kind {cert.kind!r} does not match its evidence (the {family!r} LMIs certify a "
                      "quadratic V = x^T P x: 'quadratic-stability' or 'invariant-ellipsoid')")
+    if family != "sampled-data" and "under the sampled-data law" in (cert.scope or ""):
+        false.append(f"the file's scope states a sampled-data law, which a {family!r} certificate does not prove "
+                     "(its LMIs are of the continuous law)")
     if cert.status == "conditionally certified":
         false.append(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional (only a "
                      "fuzzy-lyapunov certificate rests on a sampled assumption)")

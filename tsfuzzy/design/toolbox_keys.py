@@ -136,6 +136,10 @@ def _check_sampled(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
     if spec.model.type == "friction-bounds":
         raise m._err("type", "= 'friction-bounds' has a disturbance E w, which the sampled-data certificate does "
                              "not cover yet (it states stability of the undisturbed loop)")
+    if getattr(spec, "uncertainty", None) is not None:
+        raise g._err("sampling_period", "does not apply with an [uncertainty] table yet (the box's design and "
+                                        "validation are of the continuous law); certify the sampled law from Python "
+                                        "with tsf.certify(ts, gains, sampling_period=T) on the uncertain model")
     for key in _NOT_WITH_SAMPLED:
         if g.given(key):
             raise g._err(key, "does not apply with gains.sampling_period: the sampled-data LMIs are not combined "

@@ -14,7 +14,7 @@ import numpy as np
 
 from ...core.certificate import Certificate
 from ...core.file_data import RecheckRow, bad, matrix
-from .sampled import recheck, scope_clause
+from .sampled import SAMPLED_MARK, recheck, scope_clause
 
 __all__ = ["sampled_file_rows"]
 
@@ -41,6 +41,7 @@ def sampled_file_rows(cert: Certificate, data) -> list:
         raise bad("decay_rate", f"{alpha!r} must be a number >= 0")
     _, _, rows = recheck(data.A, data.B, K, gain_index, data.P, P2, P3, R, S, T, cert.tolerance, alpha)
     out = [RecheckRow(str(label), m, cert.tolerance) for label, m in rows]
-    out.append(RecheckRow.check(f"the scope states the period the conditions used (T = {T:g} s)",
-                                scope_clause(T) in (cert.scope or "")))
+    scope = cert.scope or ""
+    out.append(RecheckRow.check(f"the scope states the period the conditions used (T = {T:g} s), once, at its end",
+                                scope.endswith("; " + scope_clause(T)) and scope.count(SAMPLED_MARK) == 1))
     return out

@@ -35,7 +35,7 @@ from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .lmis import REFERENCE, analysis_blocks, park_block, synthesis_blocks
 
 __all__ = ["certify_sampled", "synthesize_sampled", "max_sampling_period", "SampledPeriod", "recheck",
-           "check_period", "held_spectral_radius", "scope_clause", "EPSILONS"]
+           "check_period", "held_spectral_radius", "scope_clause", "SAMPLED_MARK", "EPSILONS"]
 
 #: the descriptor scalars eps (P3 = eps P2) the synthesis tries, times T
 EPSILONS = (0.3, 1.0, 3.0, 0.1, 10.0)
@@ -51,10 +51,16 @@ def _exact(T: float) -> str:
     return f"{T:g}" if float(f"{T:g}") == T else repr(T)
 
 
+#: what every sampled-data scope says once, and no other family's scope says
+SAMPLED_MARK = "under the sampled-data law"
+
+
 def scope_clause(T: float) -> str:
     """What a sampled-data certificate covers, with its period (the file's re-check finds it in the scope)."""
-    return (f"under the sampled-data law u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) held between samples, for every "
-            f"sampling sequence with t_(k+1) - t_k <= {_exact(T)} s (aperiodic, jitter included; premises sampled too)")
+    return (f"{SAMPLED_MARK} u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) held between samples, t_0 = 0, for "
+            f"every sampling sequence with t_(k+1) - t_k <= {_exact(T)} s (aperiodic, jitter included; premises "
+            "sampled too); V is the Lyapunov-Krasovskii functional x^T P x + T int int x'^T R x', common to every "
+            "rule")
 
 
 def _delays(Bs, K, gain_index, rules: int) -> list[list[np.ndarray]]:
@@ -165,6 +171,7 @@ def _rate(ts, decay_rate) -> float:
 
 def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "") -> Certificate:
     ts, T = _check_model(ts, sampling_period)
+    K = check_gains(ts, K)  # one gain per rule (a premise's gain repeated at its parameter vertices)
     alpha = _rate(ts, decay_rate)
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
     setup = setup_for(ts, K, "wtg1996", 1)
@@ -210,8 +217,9 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "
     if note:
         notes.append(note)
     record = {"sampling_period": T, "P2": P2.tolist(), "P3": P3.tolist(), "R": R.tolist(), "S": S.tolist(),
-              "meaning": "u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) for t in [t_k, t_(k+1)), t_(k+1) - t_k <= "
-                         "sampling_period; V = x^T P x + T int_(-T)^0 int_(t+s)^t x'^T R x'",
+              "meaning": "u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) for t in [t_k, t_(k+1)), t_0 = 0, t_(k+1) - t_k <= "
+                         "sampling_period; V = x^T P x + T int_(-T)^0 int_(t+s)^t e^(2 alpha (r - t)) x'(r)^T R "
+                         "x'(r) dr ds, alpha the decay rate (0 when none)",
               "reference": REFERENCE}
     evidence = Evidence(lmis="sampled-data", A=np.asarray(setup.As, dtype=float),
                         B=np.asarray(setup.Bs, dtype=float), E=None, w_max=None,
