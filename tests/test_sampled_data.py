@@ -68,7 +68,7 @@ def test_scalar_largest_period_is_below_the_exact_limit(a, b, k):
     exact = _scalar_limit(a, b, k)
     found = tsf.max_sampling_period(ts, [[k]])
     assert found.success and found.certificate.verified and found.certificate.family == "sampled-data"
-    assert 0.3 * exact < found.period < exact  # measured 0.50 (a = 0), 0.41, 0.54 of the exact limit
+    assert 0.9 * exact < found.period < exact  # measured 0.99 (a = 0), 0.96, 0.97 of the exact limit
     # just past the exact limit the frozen loop is unstable: refused without a solve, and said so
     beyond = tsf.certify(ts, [[k]], sampling_period=1.01 * exact)
     assert not beyond.verified and "unstable" in beyond.reasons[0]
@@ -80,7 +80,7 @@ def test_the_classic_two_state_example():
     exact = _lti_limit(A, B, K)
     assert abs(exact - 1.729) < 0.01
     found = tsf.max_sampling_period(tsf.TSModel.from_matrices([A], [B]), K)
-    assert 0.8 < found.period < exact  # measured 0.866
+    assert 1.5 < found.period < exact  # measured 1.608 (0.866 without the sawtooth term of Fridman 2010)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -105,7 +105,7 @@ TS_B = [np.array([[0.0], [1.0]]), np.array([[0.0], [0.6]])]
 
 
 def _phi_by_hand(A, Ad, P, P2, P3, R, S, T):
-    """Phi of the input-delay functional, its Jensen/Park part expanded entry block by entry block."""
+    """Phi of the input-delay functional, its Jensen/Park part expanded entry block by entry block (alpha = 0)."""
     n = A.shape[0]
     Z = np.zeros((n, n))
     b = [[Z] * 4 for _ in range(4)]
@@ -172,13 +172,21 @@ def test_ts_certificate_by_an_independent_expansion_and_by_simulation():
     T = cert.bounds["sampled_data"]["sampling_period"]
     assert T == found.period and "t_(k+1) - t_k <=" in cert.scope
     P = np.asarray(cert.P)
-    P2, P3, R, S = (np.asarray(cert.bounds["sampled_data"][k]) for k in ("P2", "P3", "R", "S"))
+    P2, P3, R, S, U, N = (np.asarray(cert.bounds["sampled_data"][k]) for k in ("P2", "P3", "R", "S", "U", "N"))
     assert np.linalg.eigvalsh(P).min() > 0
     assert np.linalg.eigvalsh(np.block([[R, S], [S.T, R]])).min() > 0
+    assert np.linalg.eigvalsh(U).min() > 0
+    NG = np.zeros((8, 8))  # N (x - x_tau)^T, its symmetric part doubled: the free-weighting term
+    NG[:, 0:2] += N
+    NG[:, 2:4] -= N
     for i in range(2):
-        for p in range(2):  # every (rule now, gain at the last sample)
-            M = _phi_by_hand(TS_A[i], -TS_B[i] @ K[p], P, P2, P3, R, S, T)
-            assert np.linalg.eigvalsh((M + M.T) / 2).max() < 0
+        for p in range(2):  # every (rule now, gain at the last sample), at tau = 0 and tau = T
+            M = _phi_by_hand(TS_A[i], -TS_B[i] @ K[p], P, P2, P3, R, S, T) + NG + NG.T
+            at0 = M.copy()
+            at0[6:, 6:] += T * U
+            assert np.linalg.eigvalsh((at0 + at0.T) / 2).max() < 0
+            atT = M + T * N @ np.linalg.solve(U, N.T)  # tau N U^-1 N^T at tau = T (alpha = 0: weight 1)
+            assert np.linalg.eigvalsh((atT + atT.T) / 2).max() < 0
     rng = np.random.default_rng(3)
     for x0 in ([0.6, 0.0], [-0.4, 0.8], [0.1, -0.9]):
         xs = _held_run(TS_A, TS_B, K, _h, x0, T, rng, 60.0)

@@ -119,7 +119,7 @@ NOT_CLAIMS = [
     (r"evidence/.*", "evidence"), (r"region/\w+/\d", "premise"), (r"model/(pairs|disturbance)/.*", "premise"),
     (r"model/info/.*", "premise"), (r"model/uncertainty/\w+/nominal", "premise"), (r"saturation/(T|auxiliary_gains)/[\d/]+", "claim data"),
     (r"bounds/(C|D)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/(P_k|R|M|N)/[\d/]+", "claim data"), (r"bounds/cost/(Q|R|x0)/[\d/]+", "claim data"),
-    (r"bounds/sampled_data/(P2|P3|R|S)/[\d/]+", "claim data"),
+    (r"bounds/sampled_data/(P2|P3|R|S|U|N)/[\d/]+", "claim data"),
     (r"conditions/\d+/margin", "claim: tampered by test_every_stated_margin_is_checked"),
     (r"final/P/[\d/]+", "claim: one entry tampered (final/P/0/0)"),
 ]

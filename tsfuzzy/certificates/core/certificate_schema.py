@@ -81,7 +81,8 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
                 "every norm-bounded uncertainty H F(t) E, ||F|| <= 1 (norm_bounded/norm_bounded.py)"),
         _strict({"sampled_data": _strict({
             "sampling_period": {"type": "number", "exclusiveMinimum": 0}, "P2": _MATRIX, "P3": _MATRIX,
-            "R": _MATRIX, "S": _MATRIX, "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+            "R": _MATRIX, "S": _MATRIX, "U": _MATRIX, "N": _MATRIX, "meaning": {"type": "string"},
+            "reference": {"type": "string"}})},
                 "a held PDC law, gaps between samples <= sampling_period (sampled_data/sampled.py)"),
         _strict({"parameter_dependent": _strict({
             "form": {"enum": ["polya", "dilated"]}, "matrices": _MATRICES, "W": _nullable(_MATRIX),

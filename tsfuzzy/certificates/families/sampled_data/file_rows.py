@@ -1,7 +1,7 @@
 """The sampled-data family's re-check from a certificate file.
 
 The file's ``bounds.sampled_data`` holds the period T and the functional's
-matrices P2, P3, R, S (P is the certificate's); the rules are the
+matrices P2, P3, R, S, U and the free weighting N (P is the certificate's); the rules are the
 evidence's and the gains the file's, one per rule (a law that holds each
 rule's gain at the last sample). Every condition of :mod:`.lmis` is rebuilt
 in numpy from them (:func:`.sampled.recheck`), and the scope must state the
@@ -28,8 +28,9 @@ def sampled_file_rows(cert: Certificate, data) -> list:
     T = float(rec["sampling_period"])
     if not (np.isfinite(T) and T > 0):
         raise bad("bounds/sampled_data/sampling_period", f"{T!r} must be a positive number")
-    P2, P3, R, S = (matrix(f"bounds/sampled_data/{k}", rec[k], (n, n)) for k in ("P2", "P3", "R", "S"))
-    R = (R + R.T) / 2
+    P2, P3, R, S, U = (matrix(f"bounds/sampled_data/{k}", rec[k], (n, n)) for k in ("P2", "P3", "R", "S", "U"))
+    N = matrix("bounds/sampled_data/N", rec["N"], (4 * n, n))
+    R, U = (R + R.T) / 2, (U + U.T) / 2
     K = data.K
     per_rule = K.shape[0] == r
 
@@ -39,7 +40,7 @@ def sampled_file_rows(cert: Certificate, data) -> list:
     alpha = 0.0 if cert.decay_rate is None else float(cert.decay_rate)
     if not (np.isfinite(alpha) and alpha >= 0):
         raise bad("decay_rate", f"{alpha!r} must be a number >= 0")
-    _, _, rows = recheck(data.A, data.B, K, gain_index, data.P, P2, P3, R, S, T, cert.tolerance, alpha)
+    _, _, rows = recheck(data.A, data.B, K, gain_index, data.P, P2, P3, R, S, U, N, T, cert.tolerance, alpha)
     out = [RecheckRow(str(label), m, cert.tolerance) for label, m in rows]
     scope = cert.scope or ""
     out.append(RecheckRow.check(f"the scope states the period the conditions used (T = {T:g} s), once, at its end",

@@ -49,6 +49,24 @@ before t = 0 and x^T P x <= V). (2) at a frozen rule implies the LTI loop
 checks first (the exact discretization's spectral radius): a vertex that
 fails it has no certificate of this form.
 
+**The sawtooth** (Fridman 2010's refined input-delay approach): tau(t)
+grows at rate 1 between samples, which the functional above does not use.
+V3 = (T - tau) int_{t_k}^t e^{2 alpha (s - t)} x'^T U x' ds (U > 0) is >= 0
+(tau < t_{k+1} - t_k <= T), is 0 just after each sample, so V only jumps
+down there, and V3' + 2 alpha V3 = (T - tau) x'^T U x' - int e^{..} x'^T U x'.
+With any N (4n x n) the last integral is bounded, for w = e^{-2 alpha T}, by
+-w int_{t_k}^t x'^T U x' <= tau xi^T N (wU)^-1 N^T xi + 2 xi^T N (x - x_tau)
+(the square (wU)^{1/2} x' + (wU)^{-1/2} N^T xi integrated), so V' + 2 alpha V
+<= xi^T Psi(tau) xi with Psi affine in tau; it is negative on [0, T] when it
+is at both ends:
+
+    Psi_0 = Phi_ip + T E4^T U E4 + He(N G1) < 0,
+    [[Phi_ip + He(N G1), N], [N^T, -(w / T) U]] < 0   (Psi_T, by a Schur complement),     (3)
+
+G1 = [I, -I, 0, 0], E4 = [0, 0, 0, I]. N = 0 and a small U give back (2), so
+(3) never certifies less (Fridman 2010). These two conditions per pair,
+with (1) and P > 0, are what the family certifies and re-checks.
+
 **A decay rate** alpha >= 0 (Fridman 2014, sec. 7.3): with the weight
 e^{2 alpha (r - t)} inside the double integral, V' + 2 alpha V is bounded as
 above with 2 alpha P added to the (1, 1) block and the Jensen/Park term
@@ -58,7 +76,9 @@ rule's loop sampled every T then has spectral radius <= e^{-alpha T}.
 
 **Synthesis** (Fridman 2004's tuning scalar): P3 = eps P2 with eps > 0 fixed,
 X = P2^-1, and the congruence by diag(X, X, X, X) with Pb = X^T P X,
-Rb = X^T R X, Sb = X^T S X, Y_p = K_p X gives the LMI in (Pb, Rb, Sb, X, Y_p)
+Rb = X^T R X, Sb = X^T S X, Y_p = K_p X gives, for Phi, the LMI in
+(Pb, Rb, Sb, X, Y_p) below; (3) follows with Ub = X^T U X and
+Nb = diag(X^T, X^T, X^T, X^T) N X (and X for the Schur block)
 
     [[He(A_i X) + 2 alpha Pb, -B_i Y_p, 0, Pb - X + eps X^T A_i^T],
      [*,          0,       0, -eps Y_p^T B_i^T      ],
@@ -75,6 +95,8 @@ gives the entrywise bound on the rounding of the numpy form.
 
 References
 ----------
+E. Fridman, "A refined input delay approach to sampled-data control",
+Automatica 46(2), 2010.
 E. Fridman, A. Seuret, J.-P. Richard, "Robust sampled-data stabilization of
 linear systems: an input delay approach", Automatica 40(8), 2004.
 E. Fridman, "New Lyapunov-Krasovskii functionals for stability of linear
@@ -90,11 +112,12 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-__all__ = ["REFERENCE", "gamma", "park_block", "jensen_weight", "analysis_blocks", "synthesis_blocks"]
+__all__ = ["REFERENCE", "gamma", "park_block", "jensen_weight", "sawtooth_blocks", "analysis_blocks",
+           "synthesis_blocks"]
 
-REFERENCE = ("input-delay approach (Fridman, Seuret & Richard 2004) with the descriptor method and Jensen's "
-             "inequality, the reciprocally convex bound of Park, Ko & Jeong 2011; every pair (rule, gain) a vertex "
-             "(sampled premises)")
+REFERENCE = ("input-delay approach (Fridman, Seuret & Richard 2004; the sawtooth term of Fridman 2010) with the "
+             "descriptor method and Jensen's inequality, the reciprocally convex bound of Park, Ko & Jeong 2011; "
+             "every pair (rule, gain) a vertex (sampled premises)")
 
 
 def jensen_weight(alpha: float, T: float) -> float:
@@ -125,21 +148,42 @@ def _phi(A, Ad, P, P2, P3, R, S, T, alpha, bmat, transpose, neg, Z):
     return core + neg * jensen_weight(alpha, T) * (G.T @ park_block(R, S, bmat, transpose) @ G)
 
 
-def analysis_blocks(As: Sequence[np.ndarray], Ads: Sequence[Sequence[np.ndarray]], P, P2, P3, R, S, T: float,
+def sawtooth_blocks(label: str, phi: Any, U: Any, N: Any, T: float, alpha: float, bmat: Callable,
+                    transpose: Callable, neg: float = -1.0) -> list[tuple[str, Any]]:
+    """[(label at tau = 0, Psi_0), (label at tau = T, the Schur form of Psi_T)] of (3) for one Phi; with ``neg=+1``
+    and magnitudes, their entrywise magnitude bound."""
+    n = U.shape[0]
+    Z = np.zeros((n, n))
+    G1 = np.block([[np.eye(n), -np.eye(n), Z, Z]])
+    G1 = np.abs(G1) if neg > 0 else G1
+    NG = N @ G1
+    he = NG + transpose(NG)
+    U4 = bmat([[Z, Z, Z, Z], [Z, Z, Z, Z], [Z, Z, Z, Z], [Z, Z, Z, U]])
+    w = jensen_weight(alpha, T)
+    return [(f"{label} at tau = 0", phi + T * U4 + he),
+            (f"{label} at tau = T", bmat([[phi + he, N], [transpose(N), neg * (w / T) * U]]))]
+
+
+def analysis_blocks(As: Sequence[np.ndarray], Ads: Sequence[Sequence[np.ndarray]], P, P2, P3, R, S, U, N, T: float,
                     bmat: Callable, transpose: Callable, neg: float = -1.0, alpha: float = 0.0) -> list[tuple[str, Any]]:
-    """[(label, Phi_ip)] of (2) at decay rate ``alpha``: ``Ads[i][p]`` = -B_i K_p (its magnitude |B_i| |K_p|
-    with ``neg=+1``)."""
+    """[(label, matrix)] of (3), two per pair, at decay rate ``alpha``: ``Ads[i][p]`` = -B_i K_p (its magnitude
+    |B_i| |K_p| with ``neg=+1``)."""
     n = As[0].shape[0]
     Z = np.zeros((n, n))
-    return [(f"sampled Phi(rule {i + 1}, gain {p + 1})",
-             _phi(As[i], Ad, P, P2, P3, R, S, T, alpha, bmat, transpose, neg, Z))
-            for i in range(len(As)) for p, Ad in enumerate(Ads[i])]
+    out: list[tuple[str, Any]] = []
+    for i in range(len(As)):
+        for p, Ad in enumerate(Ads[i]):
+            phi = _phi(As[i], Ad, P, P2, P3, R, S, T, alpha, bmat, transpose, neg, Z)
+            out += sawtooth_blocks(f"sampled Phi(rule {i + 1}, gain {p + 1})", phi, U, N, T, alpha, bmat,
+                                   transpose, neg)
+    return out
 
 
-def synthesis_blocks(As: Sequence[np.ndarray], Bs: Sequence[np.ndarray], Ys: Sequence[Any], Pb, Rb, Sb, X,
+def synthesis_blocks(As: Sequence[np.ndarray], Bs: Sequence[np.ndarray], Ys: Sequence[Any], Pb, Rb, Sb, Ub, Nb, X,
                      eps: float, T: float, bmat: Callable, transpose: Callable,
                      alpha: float = 0.0) -> list[tuple[str, Any]]:
-    """[(label, Phi_bar_ip)] of the synthesis form (congruence of (2) by X = P2^-1, P3 = eps P2)."""
+    """[(label, matrix)] of the synthesis form of (3) (congruence by X = P2^-1 per block, P3 = eps P2,
+    Ub = X^T U X, Nb = diag(X^T, X^T, X^T, X^T) N X)."""
     n = As[0].shape[0]
     Z = np.zeros((n, n))
     G = gamma(n)
@@ -153,6 +197,7 @@ def synthesis_blocks(As: Sequence[np.ndarray], Bs: Sequence[np.ndarray], Ys: Seq
                          [-transpose(BY), Z, Z, -eps * transpose(BY)],
                          [Z, Z, Z, Z],
                          [transpose(top), -eps * BY, Z, T * T * Rb - eps * (X + transpose(X))]])
-            out.append((f"sampled Phi_bar(rule {i + 1}, gain {p + 1})",
-                        core - weight * (G.T @ park_block(Rb, Sb, bmat, transpose) @ G)))
+            phi = core - weight * (G.T @ park_block(Rb, Sb, bmat, transpose) @ G)
+            out += sawtooth_blocks(f"sampled Phi_bar(rule {i + 1}, gain {p + 1})", phi, Ub, Nb, T, alpha, bmat,
+                                   transpose)
     return out

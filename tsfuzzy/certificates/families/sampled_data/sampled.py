@@ -59,8 +59,8 @@ def scope_clause(T: float) -> str:
     """What a sampled-data certificate covers, with its period (the file's re-check finds it in the scope)."""
     return (f"{SAMPLED_MARK} u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) held between samples, t_0 = 0, for "
             f"every sampling sequence with t_(k+1) - t_k <= {_exact(T)} s (aperiodic, jitter included; premises "
-            "sampled too); V is the Lyapunov-Krasovskii functional x^T P x + T int int x'^T R x', common to every "
-            "rule")
+            "sampled too); V is the Lyapunov-Krasovskii functional x^T P x + T int int x'^T R x' + (T - tau) int "
+            "x'^T U x', common to every rule")
 
 
 def _delays(Bs, K, gain_index, rules: int) -> list[list[np.ndarray]]:
@@ -78,15 +78,15 @@ def held_spectral_radius(A, B, K, T: float) -> float:
     return float(max(abs(np.linalg.eigvals(E[:n, :n] - E[:n, n:] @ K))))
 
 
-def recheck(As, Bs, K, gain_index, P, P2, P3, R, S, T: float, tolerance: float, alpha: float = 0.0):
-    """(passed, worst, rows): every condition (2) of :mod:`.lmis`, P > 0 and the Park block (1), from the
+def recheck(As, Bs, K, gain_index, P, P2, P3, R, S, U, N, T: float, tolerance: float, alpha: float = 0.0):
+    """(passed, worst, rows): every condition (3) of :mod:`.lmis`, P > 0 and the Park block (1), from the
     user's matrices as stored."""
     r = len(As)
     Ads = _delays(Bs, K, gain_index, r)
     mags = _delays(np.abs(Bs), -np.abs(K), gain_index, r)
-    conds = analysis_blocks(As, Ads, P, P2, P3, R, S, T, np.block, np.transpose, alpha=alpha)
-    mag = analysis_blocks(np.abs(As), mags, np.abs(P), np.abs(P2), np.abs(P3), np.abs(R), np.abs(S), T, np.block,
-                          np.transpose, neg=1.0, alpha=alpha)
+    conds = analysis_blocks(As, Ads, P, P2, P3, R, S, U, N, T, np.block, np.transpose, alpha=alpha)
+    mag = analysis_blocks(np.abs(As), mags, np.abs(P), np.abs(P2), np.abs(P3), np.abs(R), np.abs(S), np.abs(U),
+                          np.abs(N), T, np.block, np.transpose, neg=1.0, alpha=alpha)
     ok, worst, rows = check_negative(conds, tolerance, errors=[rounding_error(M) for _, M in mag])
     park = park_block(R, S, np.block, np.transpose)
     margins = [("P > 0", definiteness_margin(P, None, rounding_error(P))),
@@ -101,32 +101,35 @@ def _solve_analysis(As, Ads, T, alpha, solver, d):
     Di = np.diag(1.0 / d)
     At = [A / d[:, None] * d[None, :] for A in As]
     Adt = [[Ad / d[:, None] * d[None, :] for Ad in row] for row in Ads]
-    P, R = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    P, R, U = (cp.Variable((n, n), symmetric=True) for _ in range(3))
     P2, P3, S = cp.Variable((n, n)), cp.Variable((n, n)), cp.Variable((n, n))
+    N = cp.Variable((4 * n, n))
     t = cp.Variable()
-    cons = [sym(M) << -t * np.eye(4 * n) for _, M in analysis_blocks(At, Adt, P, P2, P3, R, S, T, cp.bmat,
-                                                                      cp.transpose, alpha=alpha)]
+    cons = [sym(M) << -t * np.eye(M.shape[0]) for _, M in analysis_blocks(At, Adt, P, P2, P3, R, S, U, N, T,
+                                                                           cp.bmat, cp.transpose, alpha=alpha)]
     cons += [P >> t * np.eye(n), sym(park_block(R, S, cp.bmat, cp.transpose)) >> t * np.eye(2 * n),
-             cp.trace(P) + cp.trace(R) <= n, t <= 1]
+             cp.trace(P) + cp.trace(R) + cp.trace(U) <= n, t <= 1]
     outcome = solve(cp.Problem(cp.Maximize(t), cons), solver)
     if not outcome.has_solution or t.value is None or float(t.value) <= 0:
         return outcome, None
-    Pu, P2u, P3u, Ru, Su = (Di @ np.asarray(v.value, dtype=float) @ Di for v in (P, P2, P3, R, S))
-    return outcome, ((Pu + Pu.T) / 2, P2u, P3u, (Ru + Ru.T) / 2, Su)
+    Pu, P2u, P3u, Ru, Su, Uu = (Di @ np.asarray(v.value, dtype=float) @ Di for v in (P, P2, P3, R, S, U))
+    Nu = np.kron(np.eye(4), Di) @ np.asarray(N.value, dtype=float) @ Di  # N maps like the blocks it multiplies
+    return outcome, ((Pu + Pu.T) / 2, P2u, P3u, (Ru + Ru.T) / 2, Su, (Uu + Uu.T) / 2, Nu)
 
 
 def _solve_synthesis(As, Bs, n_gains, T, alpha, eps, solver, sc):
     """Gains from the synthesis form at the descriptor scalar eps (in the scaling ``sc``), or None."""
     n, m = As[0].shape[0], Bs[0].shape[1]
     At, Bt = sc.rules(np.asarray(As), np.asarray(Bs))
-    Pb, Rb = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    Pb, Rb, Ub = (cp.Variable((n, n), symmetric=True) for _ in range(3))
     X, Sb = cp.Variable((n, n)), cp.Variable((n, n))
+    Nb = cp.Variable((4 * n, n))
     Ys = [cp.Variable((m, n)) for _ in range(n_gains)]
     t = cp.Variable()
-    cons = [sym(M) << -t * np.eye(4 * n) for _, M in synthesis_blocks(At, Bt, Ys, Pb, Rb, Sb, X, eps, T, cp.bmat,
-                                                                       cp.transpose, alpha)]
+    cons = [sym(M) << -t * np.eye(M.shape[0]) for _, M in synthesis_blocks(At, Bt, Ys, Pb, Rb, Sb, Ub, Nb, X, eps,
+                                                                            T, cp.bmat, cp.transpose, alpha)]
     cons += [Pb >> t * np.eye(n), sym(park_block(Rb, Sb, cp.bmat, cp.transpose)) >> t * np.eye(2 * n),
-             cp.trace(Pb) + cp.trace(Rb) <= n, t <= 1]
+             cp.trace(Pb) + cp.trace(Rb) + cp.trace(Ub) <= n, t <= 1]
     outcome = solve(cp.Problem(cp.Maximize(t), cons), solver)
     if not outcome.has_solution or t.value is None or float(t.value) <= 0 or X.value is None:
         return outcome, None
@@ -190,9 +193,9 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "
         outcomes.append(outcome)
         if point is None:
             continue
-        Pp, P2p, P3p, Rp, Sp = point
-        ok, worst, rows = recheck(setup.As, setup.Bs, K, setup.gain_index, Pp, P2p, P3p, Rp, Sp, T, args.tolerance,
-                                  alpha)
+        Pp, P2p, P3p, Rp, Sp, Up, Np = point
+        ok, worst, rows = recheck(setup.As, setup.Bs, K, setup.gain_index, Pp, P2p, P3p, Rp, Sp, Up, Np, T,
+                                  args.tolerance, alpha)
         if ok:
             found = point
             break
@@ -209,17 +212,19 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "
         return Certificate(verified=False, status="not certified", reasons=(why,) + ((note,) if note else ()),
                            verified_margin=worst, P=None, conditions=tuple(rows), decay_rate=None, **common,
                            **base)
-    P, P2, P3, R, S = found
+    P, P2, P3, R, S, U, N = found
     roa, notes = region_of_attraction(ts, P)
     rate = "decreases" if alpha == 0 else f"decays at rate 2 x {alpha:g} (x^T P x <= e^(-2 alpha t) x0^T P x0)"
-    notes = [f"V = x^T P x + T int int x'^T R x' {rate} along the sampled loop for every sampling sequence with "
+    notes = [f"V = x^T P x + T int int x'^T R x' + (T - tau) int x'^T U x' {rate} along the sampled loop for every sampling sequence with "
              f"gaps <= {T:g} s ({REFERENCE})"] + list(notes)
     if note:
         notes.append(note)
     record = {"sampling_period": T, "P2": P2.tolist(), "P3": P3.tolist(), "R": R.tolist(), "S": S.tolist(),
+              "U": U.tolist(), "N": N.tolist(),
               "meaning": "u(t) = -sum_j h_j(x(t_k)) K_j x(t_k) for t in [t_k, t_(k+1)), t_0 = 0, t_(k+1) - t_k <= "
                          "sampling_period; V = x^T P x + T int_(-T)^0 int_(t+s)^t e^(2 alpha (r - t)) x'(r)^T R "
-                         "x'(r) dr ds, alpha the decay rate (0 when none)",
+                         "x'(r) dr ds + (T - (t - t_k)) int_(t_k)^t e^(2 alpha (s - t)) x'(s)^T U x'(s) ds, alpha "
+                         "the decay rate (0 when none); N the free weighting of the last integral's bound",
               "reference": REFERENCE}
     evidence = Evidence(lmis="sampled-data", A=np.asarray(setup.As, dtype=float),
                         B=np.asarray(setup.Bs, dtype=float), E=None, w_max=None,
