@@ -44,7 +44,7 @@ affine in (A_i, Ad_ip) for fixed (P, P2, P3, R, S), so
 with (1) and P > 0, gives V' < 0 for every sampling sequence with gaps <= T:
 the equilibrium is asymptotically stable (on a region: from every point of
 a level set {x^T P x <= c} inside it, since V(0) = x0^T P x0 for a state held
-before t = 0 and x^T P x <= V). (2) at a frozen rule implies the LTI loop
+before t = 0 and x^T P x <= V). (2), like (3) below, at a frozen rule implies the LTI loop
 (A_i, B_i K_i) is stable under constant sampling at T, which the entry
 checks first (the exact discretization's spectral radius): a vertex that
 fails it has no certificate of this form.
@@ -85,9 +85,9 @@ Nb = diag(X^T, X^T, X^T, X^T) N X (and X for the Schur block)
      [0,          0,       0, 0                     ],
      [*,          *,       0, T^2 Rb - eps He(X)    ]] - e^{-2 alpha T} G^T [[Rb, Sb], [Sb^T, Rb]] G < 0,
 
-whose last diagonal block makes He(X) > 0 (so X is nonsingular);
+whose last diagonal block (with T Ub added at tau = 0) makes He(X) > 0 (so X is nonsingular);
 K_p = Y_p X^-1. The gains found are then certified by the analysis LMIs,
-solved again and re-checked in numpy: what is certified is always (2).
+solved again and re-checked in numpy: what is certified is always (3).
 
 Both forms are written once over a block builder (``bmat``) and serve cvxpy
 and numpy (the re-check) alike; ``neg = +1`` with the matrices' magnitudes
