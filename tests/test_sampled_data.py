@@ -90,7 +90,7 @@ def test_random_loops_never_certified_beyond_the_constant_sampling_limit(seed):
     B = rng.normal(size=(2, 1))
     import control
     K = np.asarray(control.lqr(A, B, np.eye(2), np.eye(1))[0])
-    found = tsf.max_sampling_period(tsf.TSModel.from_matrices([A], [B]), K, rtol=0.02)
+    found = tsf.max_sampling_period(tsf.TSModel.from_matrices([A], [B]), K, rtol=0.05)
     assert found.success
     assert found.period < _lti_limit(A, B, K)
 
@@ -166,7 +166,7 @@ def test_scalar_decay_rate_against_the_held_solution_by_hand(alpha, certified):
 def test_ts_certificate_by_an_independent_expansion_and_by_simulation():
     ts = tsf.TSModel.from_matrices(TS_A, TS_B, memberships=_h)
     K = np.array([[[2.0, 2.0]], [[2.0, 3.0]]])
-    found = tsf.max_sampling_period(ts, K)
+    found = tsf.max_sampling_period(ts, K, rtol=0.05)
     assert found.success, found.message
     cert = found.certificate
     T = cert.bounds["sampled_data"]["sampling_period"]

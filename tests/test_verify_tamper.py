@@ -38,6 +38,9 @@ from tsfuzzy.cli.verify import exit_status
 from tsfuzzy.design.spec import load_design
 from tsfuzzy.reports.design_report import design_certificate_json
 
+#: one worker for the whole module (pytest -n 2 --dist loadgroup): its fixture runs every shipped design once
+pytestmark = pytest.mark.xdist_group("shipped-certificates")
+
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 

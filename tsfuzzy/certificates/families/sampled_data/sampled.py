@@ -38,7 +38,7 @@ __all__ = ["certify_sampled", "synthesize_sampled", "max_sampling_period", "Samp
            "check_period", "held_spectral_radius", "scope_clause", "SAMPLED_MARK", "EPSILONS"]
 
 #: the descriptor scalars eps (P3 = eps P2) the synthesis tries, times T
-EPSILONS = (0.3, 1.0, 3.0, 0.1, 10.0)
+EPSILONS = (1.0, 0.3, 3.0, 0.1, 10.0)
 
 
 def check_period(sampling_period) -> float:
