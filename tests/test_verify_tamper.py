@@ -91,6 +91,8 @@ CLAIMS = [
     (r"bounds/discrete/sigma", _times(0.5), "a faster contraction per step"),
     (r"bounds/discrete/sampling_time", _times(2.0), "another sampling time"),
     (r"bounds/sampled_data/sampling_period", _times(2.0), "a sampling period twice as long"),
+    (r"bounds/observer/(observer_gains|gains)/0/0/0", lambda v: 3 * v + 1.0, "another gain than the evidence's"),
+    (r"bounds/observer/C/0/0", _times(2.0), "another output than the evidence's"),
     (r"model/info/discretized/sampling_time", _times(2.0), "another sampling time"),
     (r"(input|output|gain)_bound/requested", _times(0.01), "a bound 100 times tighter"),
     (r"(input|output|gain)_bound/achieved", _times(0.5), "half the max the gains reach"),
@@ -123,6 +125,7 @@ NOT_CLAIMS = [
     (r"model/info/.*", "premise"), (r"model/uncertainty/\w+/nominal", "premise"), (r"saturation/(T|auxiliary_gains)/[\d/]+", "claim data"),
     (r"bounds/(C|D)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/(P_k|R|M|N)/[\d/]+", "claim data"), (r"bounds/cost/(Q|R|x0)/[\d/]+", "claim data"),
     (r"bounds/sampled_data/(P2|P3|R|S|U|N)/[\d/]+", "claim data"),
+    (r"bounds/observer/(C|gains|observer_gains|plant_A|plant_B|rule_premises)/[\w/]+", "claim data"),
     (r"conditions/\d+/margin", "claim: tampered by test_every_stated_margin_is_checked"),
     (r"final/P/[\d/]+", "claim: one entry tampered (final/P/0/0)"),
 ]

@@ -44,7 +44,9 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
             membership_rate: float | ArrayLike | str | None = None,
-            norm_bounded: tuple | None = None, sampling_period: float | None = None) -> Certificate:
+            norm_bounded: tuple | None = None, sampling_period: float | None = None,
+            measured: ArrayLike | None = None, observer_gains: ArrayLike | None = None,
+            premises: str | None = None) -> Certificate:
     """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
 
     Solves the LMIs of :mod:`tsfuzzy.certificates.families.pdc.formulation` with the
@@ -126,6 +128,18 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         for every such sampling (the input-delay approach;
         :mod:`tsfuzzy.certificates.families.sampled_data.lmis`). The largest
         T: :func:`tsfuzzy.max_sampling_period`.
+    measured : sequence of str, or array_like, optional
+        The outputs y = C x a TS observer measures (state names, or C):
+        the gains act on its estimate, u = -sum_k g_k K_k x_hat, and the
+        certificate is of the joint loop in (x, e = x - x_hat)
+        (:mod:`tsfuzzy.certificates.families.observer_based.lmis`); needs
+        ``observer_gains``.
+    observer_gains : array_like, optional
+        (r, n, p) or (n, p): the observer gains L_j (with ``measured``).
+    premises : {None, "measured", "estimated"}, optional
+        With ``measured``: whether the law's memberships are computed from
+        measured states (None: when the model shows it) or from the estimate
+        (h(x) and h(x_hat) then treated as unrelated).
     hinf : (C, D), optional
         The L2 gain (H-infinity) certificate instead: the smallest certified
         gamma with ||z||_2 <= gamma ||w||_2 from x(0) = 0, z = C x + D u (C a
@@ -159,7 +173,9 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
                membership_rate: float | ArrayLike | str | None = None,
-               norm_bounded: tuple | None = None, sampling_period: float | None = None) -> Design:
+               norm_bounded: tuple | None = None, sampling_period: float | None = None,
+               measured: ArrayLike | None = None, premises: str | None = None,
+               observer_gains: ArrayLike | None = None) -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -239,6 +255,14 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
     sampling_period : float, optional
         Gains for the sampled-data loop with gaps up to T on the continuous
         model (:func:`tsfuzzy.certificates.families.sampled_data.sampled.synthesize_sampled`).
+    measured : sequence of str, or array_like, optional
+        An observer-based design: PDC gains and TS observer gains for the
+        outputs y = C x, certified on the joint loop (``Design.observer_gains``;
+        :func:`tsfuzzy.certificates.families.observer_based.observer.synthesize_observer`).
+    premises : {None, "measured", "estimated"}, optional
+        With ``measured``: as :func:`certify`.
+    observer_gains : None
+        Refused: ``synthesize`` designs them.
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").

@@ -41,6 +41,7 @@ _PROVED: dict[str, frozenset] = {
     "parameter-dependent": frozenset({"decay_rate", "bounds:parameter_dependent"}),
     "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
     "sampled-data": frozenset({"decay_rate", "bounds:sampled_data", "region_of_attraction"}),
+    "observer-based": frozenset({"decay_rate", "bounds:observer", "region_of_attraction"}),
 }
 
 
@@ -72,6 +73,9 @@ def unproved_claims(cert: Certificate, family: str) -> list:
     if family != "sampled-data" and "under the sampled-data law" in (cert.scope or ""):
         false.append(f"the file's scope states a sampled-data law, which a {family!r} certificate does not prove "
                      "(its LMIs are of the continuous law)")
+    if family != "observer-based" and "under the observer-based law" in (cert.scope or ""):
+        false.append(f"the file's scope states an observer-based law, which a {family!r} certificate does not "
+                     "prove (its LMIs are of state feedback)")
     if cert.status == "conditionally certified":
         false.append(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional (only a "
                      "fuzzy-lyapunov certificate rests on a sampled assumption)")

@@ -27,6 +27,7 @@ from ..ts.discretize import discretize
 from ..ts.model import TSModel
 from .comparisons import quadratic_comparisons
 from .cost_design import cost_comparison, cost_weights
+from .measurement import observer_law
 from .registry import model_builder, plant_builder
 from .robustness import run_robustness
 from .spec import DesignSpec, check_x0_in_region
@@ -191,6 +192,14 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
         design = synthesize(ts, lyapunov="fuzzy", membership_rate=_rate(g.membership_rate, ts, spec, "gains"),
                             scale=g.scale)
         return design.gains, design.certificate
+    if spec.measurement is not None:  # a TS observer and the PDC law on its estimate, certified on the joint loop
+        missing = [s for s in spec.measurement.outputs if s not in ts.state_names]
+        if missing:
+            raise DesignFileError(f"{spec.path}: measurement.outputs = {list(spec.measurement.outputs)}: {missing} "
+                                  f"are not states of the model ({', '.join(ts.state_names)})")
+        design = synthesize(ts, measured=list(spec.measurement.outputs), premises=spec.measurement.premises,
+                            decay_rate=g.decay_rate)
+        return design.gains, design.certificate
     if g.sampling_period is not None:  # a held law on the continuous model (input-delay approach)
         design = synthesize(ts, sampling_period=g.sampling_period, decay_rate=g.decay_rate)
         return design.gains, design.certificate
@@ -305,7 +314,7 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
         say(f"final bound (setpoint at rest): {final['status']}")
     t0 = time.perf_counter()
     K = np.asarray(gains) if gains is not None else None
-    if K is None and cert.gains is not None:
+    if K is None and cert.gains is not None and cert.family != "observer-based":  # (its gains act on (x, e))
         K = np.asarray(cert.gains)
     sim, sims, rows, summary = (None, [], [], {})
     if K is not None and np.all(np.isfinite(K)) and ts.uncertainty is not None:
@@ -313,7 +322,8 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
                                                      setpoints=built.tracks_setpoints, executor=executor,
                                                      progress="validation" if bars else False, plant_at=plant_at)
     elif K is not None and np.all(np.isfinite(K)):
-        sim, sims, rows, summary = run_validation(spec, plant, ts, models.controller(ts, K, plant), cert, final=final,
+        law = observer_law(cert, ts) if cert.family == "observer-based" else models.controller(ts, K, plant)
+        sim, sims, rows, summary = run_validation(spec, plant, ts, law, cert, final=final,
                                                   setpoints=built.tracks_setpoints, executor=executor,
                                                   progress="validation" if bars else False)
     timings["validation"] = time.perf_counter() - t0

@@ -16,6 +16,7 @@ import dataclasses
 
 from ..lmi.relaxations import RELAXATIONS
 from .robustness import RobustnessSpec
+from .measurement import MeasurementSpec
 from .uncertainty import PARAMETER_NAMES, UncertaintySpec
 from .spec import (_MODEL_KEYS, _PLANT_MODELS, ALLOWED, CHOICES, CertificateSpec, GainsSpec, ModelSpec, PlantSpec,
                    ReferenceSpec, ValidationSpec)
@@ -42,6 +43,9 @@ TABLES: dict[str, str] = {
                    "fields (its rules become the box's vertices); a plant.factory takes its keyword arguments, "
                    "each with its nominal value in plant.parameters (its models at the corners are joined by "
                    "tsf.uncertain_model: premises for the law, corners for nobody).",
+    "measurement": "What the controller measures: the gains act on a TS observer's estimate, synthesized with "
+                   "it and certified on the joint loop of the plant state and the estimation error; the "
+                   "validation starts the observer at the equilibrium (so e(0) = x(0)).",
 }
 
 #: one sentence or two per key: what it does and when it applies
@@ -152,19 +156,26 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
     **{("uncertainty", name): f"[lower, upper] of {'the load mass (kg)' if name == 'mass' else name + ' (friction)'}; "
                               "the model refuses a parameter it has no vertex form for, naming those it has."
        for name in PARAMETER_NAMES},
+    ("", "measurement"): "The [measurement] table: when present, an observer-based (output-feedback) design.",
+    ("measurement", "outputs"): "The measured states (y = C x selects them); the observer estimates the others.",
+    ("measurement", "premises"): "\"auto\": memberships computed from the measured states where the model shows "
+                                 "they depend on those only (each factor of a sector model on its own), estimated "
+                                 "otherwise; \"estimated\": every membership from the estimate (h(x) and h(x_hat) "
+                                 "treated as unrelated).",
 }
 
 #: the dataclass each table is read into (its field defaults are the keys' defaults)
 _SPECS = {"plant": PlantSpec, "model": ModelSpec, "gains": GainsSpec, "certificate": CertificateSpec,
           "reference": ReferenceSpec, "validation": ValidationSpec, "robustness": RobustnessSpec,
-          "uncertainty": UncertaintySpec}
+          "uncertainty": UncertaintySpec, "measurement": MeasurementSpec}
 
 #: defaults the loader takes from elsewhere than the dataclass
 _DEFAULTS = {("certificate", "relaxation"): "that of [gains]", ("certificate", "degree"): "that of [gains]",
              ("certificate", "lyapunov"): "that of [gains]", ("certificate", "membership_rate"): "that of [gains]",
              ("model", "type"): "required", ("gains", "method"): "required", ("robustness", "grid"): "required",
              ("", "name"): "the file's stem", ("validation", "initial_states"): "the certified set's boundary",
-             ("validation", "step"): "1e-4 (rk4)", ("validation", "u_max"): "gains.saturation"}
+             ("validation", "step"): "1e-4 (rk4)", ("measurement", "outputs"): "required",
+             ("measurement", "premises"): "auto", ("validation", "u_max"): "gains.saturation"}
 
 #: allowed values of keys that CHOICES does not list
 _EXTRA_CHOICES = {("gains", "relaxation"): tuple(RELAXATIONS), ("certificate", "relaxation"): tuple(RELAXATIONS),

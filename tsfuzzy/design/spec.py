@@ -36,6 +36,8 @@ Layout::
     [validation]   setpoints = [...] (servo); initial_states = [[...], ...]; t_final; method; step (rk4 only,
                    default 1e-4 s); n_points; u_max (actuator limit in the simulations; default
                    gains.saturation, the certified limit)
+    [measurement]  outputs = ["theta"] (the measured states: the gains act on a TS observer's estimate, certified
+                   on the joint loop); premises = "auto" | "estimated" (see tsfuzzy.design.measurement)
     [robustness]   grid = {mass = [0.5, 5.0, 20], Fs = [10.0, 40.0, 20]} (parameter = [start, stop, count]:
                    "mass" or a field of the friction law); executor = "serial" | "processes" | "dask";
                    workers = 2 (processes / dask): the design's gains certified at every grid point
@@ -71,6 +73,7 @@ from ..simulation.checks import ADAPTIVE, T_FINAL_MAX
 from ..simulation.simulate import check_output_size
 from .factory import parse_factory
 from .robustness import RobustnessSpec, check_robustness, parse_robustness
+from .measurement import MEASUREMENT_KEYS, MeasurementSpec, check_measurement, parse_measurement
 from .uncertainty import PARAMETER_NAMES, UNCERTAINTY_KEYS, UncertaintySpec, parse_uncertainty
 from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_hinf, parse_lyapunov
 
@@ -81,7 +84,7 @@ __all__ = ["DesignSpec", "PlantSpec", "ModelSpec", "GainsSpec", "CertificateSpec
 
 ALLOWED = {
     "": {"name", "description", "plant", "model", "gains", "certificate", "validation", "reference", "robustness",
-         "uncertainty"},
+         "uncertainty", "measurement"},
     "plant": {"type", "friction", "friction_params", "motor", "mass", "factory", "parameters"},
     "model": {"type", "region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate",
               "velocity_bound", "dt"},
@@ -92,6 +95,7 @@ ALLOWED = {
     "validation": {"setpoints", "initial_states", "t_final", "method", "step", "n_points", "u_max"},
     "robustness": {"grid", "executor", "workers"},
     "uncertainty": set(PARAMETER_NAMES) | set(UNCERTAINTY_KEYS),
+    "measurement": set(MEASUREMENT_KEYS),
 }
 #: keys a design file of an earlier tsfuzzy used, refused with their new name
 RENAMED = {
@@ -264,6 +268,7 @@ class DesignSpec:
     reference: ReferenceSpec = field(default_factory=ReferenceSpec)
     robustness: RobustnessSpec | None = None
     uncertainty: UncertaintySpec | None = None
+    measurement: MeasurementSpec | None = None
 
 
 def _number_list(reader, key, default=None, *, depth=(1, 2)):
@@ -308,7 +313,7 @@ def load_design(path) -> DesignSpec:
     top = _Reader(path, "", raw)
     name = top.get("name", str, path.stem)
     tables = {}
-    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness"):
+    for t in ("plant", "model", "gains", "certificate", "validation", "reference", "robustness", "measurement"):
         tables[t] = _Reader(path, t, top.get(t, dict, {}, required=t in ("model", "gains")))
     plant = _plant_spec(tables["plant"])
     # a factory's [uncertainty] names its keyword arguments (plant.parameters holds their nominal values)
@@ -361,7 +366,10 @@ def load_design(path) -> DesignSpec:
     spec = DesignSpec(name, str(path), top.get("description", str, ""), plant, model, gains, cert, val, ref, robust)
     if top.given("uncertainty"):
         spec = replace(spec, uncertainty=parse_uncertainty(tables["uncertainty"], spec))
+    if top.given("measurement"):
+        spec = replace(spec, measurement=parse_measurement(tables["measurement"]))
     check_applicability(spec, tables)
+    check_measurement(spec, tables)
     check_robustness(spec, tables["robustness"])
     return spec
 

@@ -97,6 +97,7 @@ class Claim:
     sigma: float | None = None
     short: str = ""  # a run's detail when the claim covers no run by nature (digital PDC, L2 gain)
     fuzzy: Any = None  # a FuzzyClaim: V = x^T (sum_k h_k P_k) x and the assumed rate bounds
+    observer: bool = False  # P is of z = (x, e = x - x_hat), x_hat the controller's states (observer-based)
 
 
 def _ts_index(plant, ts):
@@ -157,6 +158,12 @@ def claim_of(spec, plant, ts, cert) -> Claim:
     roa = cert.region_of_attraction
     if not roa or roa["level"] <= 0:
         return Claim("model only", P, idx=idx, text="no region of attraction: the certificate covers no plant run")
+    if cert.family == "observer-based":  # V(z) of z = (x, e), the observer started at x_hat(0) = 0: e(0) = x(0)
+        rate = float(cert.decay_rate or 0.0)
+        return Claim("decay", P, rate, float(roa["level"]), idx, observer=True, text=(
+            f"z(t)^T P z(t) <= z0^T P z0 exp(-2 * {rate:.4g} t), z = (x, e = x - x_hat), for starts with z0^T P z0 "
+            f"<= {fmt_down(float(roa['level']))} (the region-of-attraction estimate of the joint loop), the observer "
+            "started at x_hat(0) = 0 (so e(0) = x(0)) and the law reading the measured outputs only"))
     if cert.family == "sampled-data":  # x^T P x <= V(t) <= V(0) = x0^T P x0 (the state held before t = 0)
         T = float(cert.bounds["sampled_data"]["sampling_period"])
         rate = float(cert.decay_rate or 0.0)
@@ -230,7 +237,9 @@ def initial_runs(spec, plant, ts, claim, *, setpoints: bool = False):
     boundary = []
     if claim.kind in ("decay", "ellipsoid", "fuzzy"):
         level = claim.level if claim.level is not None else 1.0
-        boundary = _on_level_set(claim.P, level, len(claim.idx))
+        n_ts = len(claim.idx)
+        stack = np.vstack([np.eye(n_ts)] * 2) if claim.observer else np.eye(n_ts)  # z0 = (x0, x0): x_hat(0) = 0
+        boundary = _on_level_set(stack.T @ claim.P @ stack, level, n_ts)
         source = "on the region-of-attraction boundary" if claim.level is not None else "on the ellipsoid"
     elif ts.region:
         source = "on the model's region boundary"
@@ -251,12 +260,17 @@ def initial_runs(spec, plant, ts, claim, *, setpoints: bool = False):
     return runs
 
 
-def _coords(claim, plant, x, r, P=None):
-    """The certificate's coordinates of plant states x (T, n) about setpoint r (a number, or (T,) values r(t))."""
+def _coords(claim, plant, x, r, P=None, x_hat=None):
+    """The certificate's coordinates of plant states x (T, n) about setpoint r (a number, or (T,) values r(t));
+    an observer-based claim's z = (x, x - x_hat), x_hat the controller's states (0 at the start)."""
     e = np.array(x, dtype=float) - plant.equilibrium(0.0)
     if r is not None and plant.position_state in plant.state_names:
         e[..., plant.index(plant.position_state)] -= r
-    return e[..., list(claim.idx)]
+    e = e[..., list(claim.idx)]
+    if claim.observer:
+        x_hat = np.zeros_like(e) if x_hat is None else np.asarray(x_hat, dtype=float)
+        return np.concatenate([e, e - x_hat], axis=-1)
+    return e
 
 
 def _r0(r):
@@ -302,7 +316,8 @@ def judge(claim, plant, sim_k, x0, r, limited=False, limit=None, final=None):
             "" if covered else f"; {why}"), nums
     moving = isinstance(r, SetpointRamp)
     rr = np.asarray(sim_k.reference, dtype=float) if moving else r
-    e = _coords(claim, plant, sim_k.x, rr) if claim.P is not None else None
+    e = _coords(claim, plant, sim_k.x, rr, x_hat=sim_k.controller_states if claim.observer else None) \
+        if claim.P is not None else None
     if e is not None:
         V = np.einsum("ti,ij,tj->t", e, claim.P, e)
         nums["V0"] = float(V[0])

@@ -34,6 +34,7 @@ SCHEMA_VERSION = 4
 
 _NUM_OR_NULL = {"type": ["number", "null"]}
 _NUMBER_MAP = {"type": "object", "additionalProperties": _NUMBER}
+_INTEGERS = {"type": "array", "items": {"type": "integer"}}
 _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
 
 #: Every key of :meth:`tsfuzzy.Certificate.to_dict` and its schema (the one definition of the fields).
@@ -79,6 +80,14 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "H": _MATRIX, "E": _MATRIX, "epsilon": {"type": "number", "exclusiveMinimum": 0},
             "meaning": {"type": "string"}, "reference": {"type": "string"}})},
                 "every norm-bounded uncertainty H F(t) E, ||F|| <= 1 (norm_bounded/norm_bounded.py)"),
+        _strict({"observer": _strict({
+            "C": _MATRIX, "outputs": {"type": "string"},
+            "premises": {"enum": ["measured", "estimated", "partly measured"]},
+            "rule_premises": _strict({"measured": _INTEGERS, "estimated": _INTEGERS,
+                                      "pairs": _nullable({"type": "array", "items": _INTEGERS})}),
+            "gains": _MATRICES, "observer_gains": _MATRICES, "plant_A": _MATRICES, "plant_B": _MATRICES,
+            "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+                "a PDC law on the estimate of a TS observer: the joint loop (observer/observer.py)"),
         _strict({"sampled_data": _strict({
             "sampling_period": {"type": "number", "exclusiveMinimum": 0}, "P2": _MATRIX, "P3": _MATRIX,
             "R": _MATRIX, "S": _MATRIX, "U": _MATRIX, "N": _MATRIX, "meaning": {"type": "string"},

@@ -40,6 +40,8 @@ class Design:
         The certificate, re-checked in numpy (``certificate.verified``).
     ts : TSModel
         The model the gains were synthesized for.
+    observer_gains : ndarray of shape (r, n, p), or None
+        The TS observer gains L_j of an observer-based design (``synthesize(ts, measured=...)``); None otherwise.
     verified : bool
         ``certificate.verified``.
 
@@ -56,6 +58,7 @@ class Design:
     gains: np.ndarray | None
     certificate: Certificate
     ts: object
+    observer_gains: np.ndarray | None = None
 
     @property
     def verified(self) -> bool:

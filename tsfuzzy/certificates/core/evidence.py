@@ -45,7 +45,7 @@ def _strict(properties: dict, description: str = "") -> dict:
 #: JSON schema of :meth:`Evidence.to_dict`; every key required, no other key allowed.
 EVIDENCE_SCHEMA = _strict({
     "lmis": {"enum": ["pdc", "saturated", "hinf", "cost", "discrete", "parameter-dependent",
-                      "norm-bounded", "sampled-data"],
+                      "norm-bounded", "sampled-data", "observer-based"],
              "description": "pdc: formulation.py's LMIs; saturated: the generalized sector LMIs of saturation.py; "
                             "hinf: the bounded-real LMIs of hinf.py"},
     "rules": _strict({"A": _MATRICES, "B": _MATRICES, "E": _nullable(_MATRICES), "w_max": _nullable(_VECTOR)},

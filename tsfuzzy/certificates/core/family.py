@@ -30,7 +30,7 @@ from ...exceptions import ParameterError
 __all__ = ["Family", "Request", "FAMILY_NAMES"]
 
 #: every family's name, in the order the entries try them (the last, "pdc", takes any call)
-FAMILY_NAMES = ("parameter-dependent", "norm-bounded", "sampled-data", "fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
+FAMILY_NAMES = ("parameter-dependent", "norm-bounded", "sampled-data", "observer-based", "fuzzy-lyapunov", "discrete", "cost", "hinf", "saturated", "pdc")
 
 
 def _is_default(value: Any, default: Any) -> bool:

@@ -85,8 +85,11 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
              else "")
     if level is not None and level > 0:
         ext = f"; on it {on(roa['extents'])}" if roa and roa.get("extents") else ""
+        joint = cert.family == "observer-based"  # V of the joint state z = (x, e = x - x_hat)
+        what = "$z^\\top P z" if joint else "$x^\\top P x"
+        of = (" (z = (x, e = x - x_hat): the plant state and the initial estimate's error together)" if joint else "")
         return (f"**Claim (region of attraction):** every trajectory of the loop{sat} that starts in "
-                f"$x^\\top P x \\le {fmt_down(level)}$ stays in it and tends to 0{decay}{ext}.")
+                f"{what} \\le {fmt_down(level)}${of} stays in it and tends to 0{decay}{ext}.")
     return f"**Claim:** $V(x) = x^\\top P x$ decreases along every trajectory of the model{decay}."
 
 

@@ -17,6 +17,7 @@ from .discrete.family import FAMILY as DISCRETE
 from .fuzzy_lyapunov.family import FAMILY as FUZZY_LYAPUNOV
 from .hinf.family import FAMILY as HINF
 from .norm_bounded.family import FAMILY as NORM_BOUNDED
+from .observer_based.family import FAMILY as OBSERVER
 from .parameter_dependent.family import FAMILY as PARAMETER_DEPENDENT
 from .pdc.family import FAMILY as PDC
 from .sampled_data.family import FAMILY as SAMPLED_DATA
@@ -25,9 +26,9 @@ from .saturated.family import FAMILY as SATURATED
 __all__ = ["FAMILIES", "family_of", "by_name"]
 
 #: the families in the order the entries try them: the first whose ``applies`` is true takes the call
-#: (parameter-dependent first, by its own lyapunov value; norm-bounded and sampled-data, by their own options; then fuzzy Lyapunov, so that it refuses discrete models
-#: itself; PDC last, it takes any call)
-FAMILIES: tuple[Family, ...] = (PARAMETER_DEPENDENT, NORM_BOUNDED, SAMPLED_DATA, FUZZY_LYAPUNOV, DISCRETE, COST, HINF, SATURATED, PDC)
+#: (parameter-dependent first, by its own lyapunov value; norm-bounded, sampled-data and observer-based, by their
+#: own options; then fuzzy Lyapunov, so that it refuses discrete models itself; PDC last, it takes any call)
+FAMILIES: tuple[Family, ...] = (PARAMETER_DEPENDENT, NORM_BOUNDED, SAMPLED_DATA, OBSERVER, FUZZY_LYAPUNOV, DISCRETE, COST, HINF, SATURATED, PDC)
 
 
 def by_name(name: str) -> Family:
