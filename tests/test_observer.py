@@ -231,3 +231,29 @@ def test_the_design_file_refuses_what_it_would_not_use(tmp_path, capsys):
                    "gains.input_bound does not apply with [measurement]", tmp_path, capsys)
     assert_refused(text.replace('outputs = ["theta"]', 'outputs = ["theta"]\nresolution = 1e-6'), "resolution",
                    tmp_path, capsys)
+
+
+def test_the_law_exported_to_python_control():
+    """One rule: the StateSpace law closed with the plant by python-control has the eigenvalues
+    eig(A - BK) and eig(A - LC) (separation, numpy); several rules: the NonlinearIOSystem's rate and output are
+    the simulated controller's at random points."""
+    design = tsf.synthesize(DOUBLE, measured=["x1"], decay_rate=0.5)
+    law = tsf.observer_iosystem(design)
+    A, B = DOUBLE.rules[0].A, DOUBLE.rules[0].B
+    C = np.array([[1.0, 0.0]])
+    plant = control.ss(A, B, C, 0, inputs=["u1"], outputs=["y[0]"], states=["x1", "x2"], name="plant")
+    loop = control.feedback(plant, law, sign=1)  # u = law(y): the law's output carries its own minus sign
+    K, L = design.gains[0], design.observer_gains[0]
+    expected = np.concatenate([np.linalg.eigvals(A - B @ K), np.linalg.eigvals(A - L @ C)])
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(loop.A)), np.sort_complex(expected), atol=1e-8)
+    ts = _two_rules(2)
+    design = tsf.synthesize(ts, measured=["x1"], decay_rate=0.2)
+    io = tsf.observer_iosystem(design)
+    sim_law = tsf.ObserverPDC.from_design(design).bind(ts_plant(ts))
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x, x_hat = rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
+        y = np.array([x[0]])
+        ref = (0.0, 0.0, 0.0, 0.0)
+        assert np.allclose(io.dynamics(0.0, x_hat, y), sim_law.derivative(0.0, x, x_hat, ref))
+        assert np.allclose(io.output(0.0, x_hat, y), sim_law.output(0.0, x, x_hat, ref))

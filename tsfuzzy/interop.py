@@ -50,7 +50,7 @@ if TYPE_CHECKING:  # annotations only: no imports at run time
 from .ts.statespace import as_ts_model, is_statespace, rule_to_statespace, rules_from, statespace_parts
 
 __all__ = ["is_statespace", "statespace_parts", "rules_from", "rule_to_statespace", "as_ts_model", "ts_plant",
-           "to_iosystem", "initial_state", "pdc_iosystem"]
+           "to_iosystem", "initial_state", "pdc_iosystem", "observer_iosystem"]
 
 def ts_plant(ts: Any, *, position_state: str | None = None) -> Plant:
     """A TS model (or ``control.StateSpace``) as a plant for :func:`tsfuzzy.simulate`.
@@ -297,3 +297,61 @@ def pdc_iosystem(ts: Any, gains: ArrayLike, *, dt: float | None = None, name: st
         return -np.einsum("j,jmn,n->m", h, law.gains, np.asarray(u, dtype=float))
 
     return control.NonlinearIOSystem(None, output, inputs=inputs, outputs=outputs, dt=tdt, name=name)
+
+
+def observer_iosystem(design: Any, *, name: str = "observer_pdc") -> Any:
+    """The observer-based PDC law of a design as a python-control system from the measurement y to the input.
+
+    Its states are the estimate x_hat: x_hat' = sum_j g_j (A_j x_hat + B_j u + L_j (y - C x_hat)),
+    u = -sum_k g_k K_k x_hat, with the weights g of :class:`tsfuzzy.ObserverPDC` (the measured factors of the
+    memberships from y, the others at the estimate).
+
+    Parameters
+    ----------
+    design : Design
+        A certified observer-based design (``tsf.synthesize(ts, measured=...)``).
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.StateSpace or control.NonlinearIOSystem
+        Inputs the measured outputs (``y[k]``), states ``<state>_hat``, outputs the model's inputs. One rule:
+        the ``StateSpace`` (A - B K - L C, L, -K, 0); several: a ``NonlinearIOSystem``.
+
+    Examples
+    --------
+    >>> import numpy as np, tsfuzzy as tsf
+    >>> ts = tsf.TSModel.from_matrices([[[0.0, 1.0], [0.0, 0.0]]], [[[0.0], [1.0]]])
+    >>> law = tsf.observer_iosystem(tsf.synthesize(ts, measured=["x1"], decay_rate=0.5))
+    >>> law.nstates, law.ninputs, law.noutputs
+    (2, 1, 1)
+    """
+    import control
+
+    from .controllers.observer import ObserverPDC
+
+    law = ObserverPDC.from_design(design)
+    ts = design.ts
+    p = law.C.shape[0]
+    inputs, outputs = [f"y[{k}]" for k in range(p)], list(ts.input_names)
+    if ts.n_rules == 1:
+        A, B, K, L = ts.As[0], ts.Bs[0], law.gains[0], law.observer_gains[0]
+        return control.ss(A - B @ K - L @ law.C, L, -K, np.zeros((K.shape[0], p)), inputs=inputs, outputs=outputs,
+                          states=list(law.state_names), name=name)
+
+    def parts(x_hat, y):
+        x_hat, y = np.asarray(x_hat, dtype=float), np.asarray(y, dtype=float)
+        g = law._weights(x_hat[None], y[None])[0]
+        return x_hat, y, g, -np.einsum("j,jmn,n->m", g, law.gains, x_hat)
+
+    def update(t, x_hat, y, params):
+        x_hat, y, g, u = parts(x_hat, y)
+        rate = ts.As @ x_hat + ts.Bs @ u + law.observer_gains @ (y - law.C @ x_hat)
+        return g @ rate
+
+    def output(t, x_hat, y, params):
+        return parts(x_hat, y)[3]
+
+    return control.NonlinearIOSystem(update, output, inputs=inputs, outputs=outputs, states=list(law.state_names),
+                                     name=name)
