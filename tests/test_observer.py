@@ -215,7 +215,7 @@ def test_the_pendulum_measured_by_its_angle_is_judged_on_the_true_plant(tmp_path
     d = np.array([0.6, -0.8])
     M = np.vstack([np.eye(2), np.eye(2)])
     x0 = d * np.sqrt(0.999 * c / (d @ M.T @ P @ M @ d))  # z0 = (x0, x0) on the boundary: x_hat(0) = 0
-    sim = tsf.simulate(plant, law, 8.0, x0=x0, method="radau", rtol=1e-9, n_points=401)
+    sim = tsf.simulate(plant, law, 8.0, x0=x0, rtol=1e-10, n_points=401)
     z = np.hstack([sim.x, sim.x - sim.controller_states])
     V = np.einsum("ti,ij,tj->t", z, P, z)
     assert np.all(V <= V[0] * np.exp(-1.0 * sim.t) * (1 + 1e-6) + 1e-12)
@@ -257,3 +257,41 @@ def test_the_law_exported_to_python_control():
         ref = (0.0, 0.0, 0.0, 0.0)
         assert np.allclose(io.dynamics(0.0, x_hat, y), sim_law.derivative(0.0, x, x_hat, ref))
         assert np.allclose(io.output(0.0, x_hat, y), sim_law.output(0.0, x, x_hat, ref))
+
+
+def test_a_wrong_record_of_the_premise_states_is_refused():
+    """Found by an adversarial review: a scheduling variable declared to depend on x1 that also reads x2 was
+    certified 'measured', and a run of the true plant left the certified set. Now sector_model refuses the
+    declaration (theta changes with x2 at a sampled point), and a hand-made 'local' model whose region names x1
+    while its memberships read x2 is refused by the observer family's own check of the measured factors;
+    premises='estimated' still runs."""
+    from tsfuzzy.ts.model import Rule
+    sv = tsf.SchedulingVariable("th", lambda x: x[..., 0] * np.cos(3.0 * x[..., 1]), ("x1",))
+    lpv = tsf.QuasiLPV(np.array([[0.0, 1.0], [1.0, -0.5]]), np.array([[0.0], [1.0]]),
+                       (np.array([[0.0, 0.0], [1.0, 0.0]]),), (np.zeros((2, 1)),), (sv,), ("x1", "x2"), ("u",))
+    with pytest.raises(ParameterError, match="declared to depend on"):
+        tsf.sector_model(lpv, {"x1": (-1.0, 1.0), "x2": (-1.0, 1.0)})
+    A = np.array([[[0.0, 1.0], [1.0, -0.5]], [[0.0, 1.0], [2.0, -0.3]]])
+    B = np.array([[[0.0], [1.0]], [[0.0], [1.2]]])
+
+    def h(x):
+        w = 0.5 * (1 + np.tanh(np.asarray(x)[..., 1]))  # reads x2
+        return np.stack([w, 1 - w], -1)
+    ts = tsf.TSModel([Rule(a, b) for a, b in zip(A, B)], memberships=h, kind="local", region={"x1": (-2.0, 2.0)})
+    with pytest.raises(ParameterError, match="changes with the unmeasured states"):
+        tsf.synthesize(ts, measured=["x1"], decay_rate=0.1)
+    cert = tsf.certify(ts, np.ones((2, 1, 2)), measured=["x1"], observer_gains=np.ones((2, 1)), premises="estimated")
+    assert "(premises estimated" in cert.scope
+
+
+def test_the_stated_outputs_must_be_those_of_C(tmp_path):
+    """A file certified with both states measured, its outputs text and scope edited to claim x1 alone: the
+    re-check derives y from C and fails."""
+    cert = tsf.certify(DOUBLE, K_HAND, measured=["x1", "x2"], observer_gains=np.eye(2) * 3.0)
+    assert cert.verified
+    doc = json.loads(cert.to_json())
+    doc["bounds"]["observer"]["outputs"] = "(x1)"
+    doc["scope"] = doc["scope"].replace("y = (x1, x2)", "y = (x1)")
+    path = tmp_path / "outputs.json"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 1

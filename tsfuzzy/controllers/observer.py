@@ -36,7 +36,9 @@ class ObserverPDC(StateFeedback):
         (p, n) output matrix C (or the certificate's record, ``cert.bounds["observer"]["C"]``).
     premises : {"measured", "estimated"} or dict
         Every rule measured, every rule estimated, or the certificate's record
-        ``cert.bounds["observer"]["rule_premises"]`` ({"measured": [m_i], "estimated": [e_i]}).
+        ``cert.bounds["observer"]["rule_premises"]`` ({"measured": [m_i], "estimated": [e_i]}): required,
+        and it must be the certificate's (:meth:`from_design` takes it from there), since a law that computes
+        its weights otherwise is not the one certified.
     initial_estimate : array_like, optional
         x_hat(0) (n,), in the model's coordinates; default 0 (the estimate starts at the equilibrium, so
         the initial error is the initial state).
@@ -50,7 +52,7 @@ class ObserverPDC(StateFeedback):
     (2, ('x1_hat', 'x2_hat'))
     """
 
-    def __init__(self, ts, gains, observer_gains, *, measured, premises: str = "estimated", initial_estimate=None):
+    def __init__(self, ts, gains, observer_gains, *, measured, premises, initial_estimate=None):
         n, m, r = ts.n_states, ts.n_inputs, ts.n_rules
         K = check_finite_array("gains", gains)
         K = K[None] if K.ndim == 2 else K
@@ -70,8 +72,12 @@ class ObserverPDC(StateFeedback):
         else:
             raise ParameterError(f"premises must be 'measured', 'estimated' or a rule_premises record, got "
                                  f"{premises!r}")
-        if mu.shape != (r,) or nu.shape != (r,) or len(set(zip(mu.tolist(), nu.tolist()))) != r:
-            raise ParameterError(f"premises: one distinct (measured, estimated) index pair per rule ({r}) needed")
+        if mu.shape != (r,) or nu.shape != (r,):
+            raise ParameterError(f"premises: one (measured, estimated) index pair per rule ({r}) needed")
+        pairs = set(zip(mu.tolist(), nu.tolist()))
+        if min(mu.min(), nu.min()) < 0 or len(pairs) != r or (mu.max() + 1) * (nu.max() + 1) != r:
+            raise ParameterError(f"premises: the rules' (measured, estimated) indices must be every pair of "
+                                 f"{mu.max() + 1} x {nu.max() + 1} indices >= 0 once, got {sorted(pairs)}")
         self._mu = np.eye(int(mu.max()) + 1)[mu]  # (r, rm): rule i -> its measured index
         self._nu = np.eye(int(nu.max()) + 1)[nu]
         if r > 1 and not ts.has_memberships:

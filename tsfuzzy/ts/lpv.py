@@ -218,6 +218,7 @@ class SchedulingVariable:
                 f"scheduling variable {self.name!r} depends on {missing}, which the region does not bound; "
                 f"add them to the region"
             )
+        self.check_depends_on(region, state_names)
         t0 = time.perf_counter()
         reason = ""
         if self.method in ("auto", "interval"):
@@ -264,6 +265,38 @@ class SchedulingVariable:
                f"L h / 2 with L = {self.lipschitz:.4g} (a Lipschitz constant assumed by the user)")
         return ThetaBounds(lo, hi, "sampled", False, how, slo, shi, _over(lo, hi, slo, shi), 0,
                            time.perf_counter() - t0, reason)
+
+    def check_depends_on(self, region: dict, state_names: Sequence[str], points: int = 1024) -> None:
+        """Refuse a ``depends_on`` that misses a state theta reads: theta at random points of the region must not
+        change when every other state does (a sample, not a proof: the enclosure bounds theta over the
+        declared states only, so a dependence it misses would make a model called exact wrong).
+
+        Raises
+        ------
+        ParameterError
+            theta changed, naming the point and the states that moved.
+        """
+        names = list(state_names)
+        others = [k for k, s in enumerate(names) if s not in self.depends_on]
+        if not others:
+            return
+        rng = np.random.default_rng(0)
+        lo = np.array([region.get(s, (-1.0, 1.0))[0] for s in names], dtype=float)
+        hi = np.array([region.get(s, (-1.0, 1.0))[1] for s in names], dtype=float)
+        X = lo + (hi - lo) * rng.uniform(size=(points, len(names)))
+        Y = X.copy()
+        mid, half = (lo + hi) / 2, (hi - lo) / 2
+        Y[:, others] = (mid + 3.0 * half * rng.uniform(-1, 1, (points, len(names))))[:, others]
+        with np.errstate(all="ignore"):
+            a = np.broadcast_to(np.asarray(self.values(X), dtype=float), (points,))
+            b = np.broadcast_to(np.asarray(self.values(Y), dtype=float), (points,))
+        bad = ~((a == b) | (np.isnan(a) & np.isnan(b)))
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise ParameterError(
+                f"scheduling variable {self.name!r} is declared to depend on {list(self.depends_on)} only, but its "
+                f"value changes with {[names[j] for j in others]}: {a[k]:.6g} at x = {X[k].tolist()} and {b[k]:.6g} "
+                f"at x = {Y[k].tolist()}; list every state it reads in depends_on")
 
     def range_over(self, region: dict, state_names: Sequence[str], samples: int = 201) -> tuple[float, float]:
         """(lo, hi) of theta over ``region`` (see :meth:`enclose` for how they were obtained)."""

@@ -120,7 +120,8 @@ def _summary(cert: Any, units: Mapping[str, str] | None, inputs: Sequence[str]) 
             rows.append((f"model's region: {k}", f"[{fmt(lo)}, {fmt(hi)}]" + (f" {unit}" if unit else "")))
     if cert.region_of_attraction:
         roa = cert.region_of_attraction
-        rows.append(("region of attraction", f"x^T P x <= {fmt_down(roa['level'])}"))
+        var = "z" if cert.family == "observer-based" else "x"  # (the joint state of an observer-based loop)
+        rows.append(("region of attraction", f"{var}^T P {var} <= {fmt_down(roa['level'])}"))
         rows += [(f"largest |{k}| on it", _with(v, unit_for(k, names, units))) for k, v in roa["extents"].items()]
     l2 = result_of(cert)
     if isinstance(l2, L2Gain):  # (a refused one records no bounds)
@@ -186,7 +187,7 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
                   rows_text, ""] + matrix_table(np.asarray(Pk, dtype=float), heads, heads, corner=f"P_{k + 1}") + [""]
     if cert.P is not None:
         title = (f"{h}# Inner-ellipsoid matrix P_hi (P_hi >= every P_k, so V(x) <= x^T P_hi x; not a Lyapunov "
-                 "function of this loop)") if fuzzy is not None else f"{h}# Lyapunov matrix P (V(x) = x^T P x)"
+                 "function of this loop)") if fuzzy is not None else (f"{h}# Lyapunov matrix P (V(z) = z^T P z, z = (x, e = x - x_hat))" if cert.family == "observer-based" else f"{h}# Lyapunov matrix P (V(x) = x^T P x)")
         L += [title, "", rows_text, ""]
         L += matrix_table(cert.P, heads, heads, corner="P") + [""]
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)

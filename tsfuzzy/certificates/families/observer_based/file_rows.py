@@ -16,6 +16,7 @@ from ...core.certificate import Certificate
 from ...core.file_data import RecheckRow, bad, matrix
 from ....exceptions import ParameterError
 from .joint import Premises, joint_loop
+from .measured import describe_outputs
 from .observer import OBSERVER_MARK, recheck, scope_clause
 
 __all__ = ["observer_file_rows"]
@@ -72,7 +73,9 @@ def observer_file_rows(cert: Certificate, data) -> list:
     _, _, rows = recheck(loop, data.P, cert.tolerance, alpha)
     out += [RecheckRow(str(label), m_, cert.tolerance) for label, m_ in rows]
     scope = cert.scope or ""
-    outputs = str(rec.get("outputs", ""))
+    outputs = describe_outputs(C, list(cert.state_names)[:n])  # the outputs C measures, never the record's text
+    out.append(RecheckRow.check(f"the stated outputs are those C measures: y = {outputs}",
+                                rec.get("outputs") == outputs))
     out.append(RecheckRow.check("the scope states the observer-based law with its premises and outputs, once, at "
                                 "its end", scope.endswith("; " + scope_clause(premises.kind, outputs))
                                 and scope.count(OBSERVER_MARK) == 1))

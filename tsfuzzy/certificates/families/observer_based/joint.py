@@ -54,8 +54,9 @@ class Premises:
     measured, estimated : tuple of int
         Rule i is (measured[i], estimated[i]) = (m, e), with h_i = mu_m nu_e; the pairs are all distinct.
     pairs : tuple of (int, int) or None
-        The rule pairs that can fire together (the model's), used when one of the two indices is trivial;
-        None: every pair.
+        The rule pairs that can fire together (the model's), used when every rule is measured (the law's
+        weights are then the plant's, at one point of the region); None: every pair. Estimated weights are
+        any point of their simplex, so every pair of estimated indices is a condition.
     """
 
     measured: tuple
@@ -89,8 +90,9 @@ class Premises:
         """Unordered index pairs (a <= b) of the measured or estimated index (a = b included)."""
         count = max(self.measured if which == "measured" else self.estimated) + 1
         every = list(combinations_with_replacement(range(count), 2))
-        trivial = max(self.estimated if which == "measured" else self.measured) == 0
-        if self.pairs is None or not trivial:
+        # the model's pairs hold for h at one point of the region: for the measured index when it is the whole
+        # rule (the law's mu is the plant's); the estimated weights may be any point of the simplex, so every pair
+        if which != "measured" or self.pairs is None or max(self.estimated) != 0:
             return every
         ok = {tuple(sorted(p)) for p in self.pairs}
         return [(a, b) for a, b in every if a == b or (a, b) in ok]
@@ -135,7 +137,7 @@ class JointLoop:
         pair {e', e''} of estimated ones: the sum of G((m, e, e'), (m'', e'')) over the distinct swaps
         m <-> m'' and e' <-> e''. The weights mu_m mu_m'' nu_e nu_hat_e' nu_hat_e'' are >= 0 and symmetric
         under both swaps, so these sums negative make the whole sum negative (Wang, Tanaka & Griffin 1996 in
-        each of the two simplices; only pairs that can fire together when an index is a whole rule).
+        each of the two simplices; with every rule measured, only the model's pairs that can fire together).
         """
         pr = self.premises
         where = {ij: v for v, ij in enumerate(self.index)}

@@ -10,7 +10,11 @@ from ...._validation import check_finite_array, check_matrix
 from ....exceptions import ParameterError, ShapeError
 from .joint import Premises
 
-__all__ = ["check_measured", "check_observer_gains", "premise_states", "resolve_premises"]
+__all__ = ["check_measured", "check_observer_gains", "premise_states", "resolve_premises", "describe_outputs",
+           "INDEPENDENCE_POINTS"]
+
+#: the points at which the measured factors of the memberships are checked not to depend on the other states
+INDEPENDENCE_POINTS = 4096
 
 
 def check_measured(ts, measured) -> tuple[np.ndarray, str]:
@@ -35,7 +39,7 @@ def check_measured(ts, measured) -> tuple[np.ndarray, str]:
         if not idx or len(set(idx)) != len(idx):
             raise ParameterError(f"measured must name each measured state once, got {measured!r}")
         C = np.eye(n)[idx]
-        return C, "(" + ", ".join(names[k] for k in idx) + ")"
+        return C, describe_outputs(C, names)
     C = check_finite_array("measured", measured)
     if C.ndim == 1:
         C = C[None]
@@ -43,7 +47,15 @@ def check_measured(ts, measured) -> tuple[np.ndarray, str]:
     if C.shape[0] == 0 or np.linalg.matrix_rank(C) < C.shape[0]:
         raise ShapeError(f"measured: C must have full row rank (independent outputs), got rank "
                          f"{np.linalg.matrix_rank(C)} for {C.shape[0]} rows")
-    return C, "C x with C = " + np.array2string(C, precision=6, separator=", ").replace("\n", "")
+    return C, describe_outputs(C, names)
+
+
+def describe_outputs(C: np.ndarray, state_names) -> str:
+    """y as the scope states it: the states C selects, "(theta)", or "C x with C = [...]" (in full)."""
+    C = np.asarray(C, dtype=float)
+    if all(np.count_nonzero(row) == 1 and row[np.flatnonzero(row)[0]] == 1.0 for row in C):
+        return "(" + ", ".join(state_names[int(np.flatnonzero(row)[0])] for row in C) + ")"
+    return "C x with C = " + repr(C.tolist())
 
 
 def check_observer_gains(ts, observer_gains, p: int) -> np.ndarray:
@@ -88,7 +100,11 @@ def premise_states(ts) -> tuple[str, ...] | None:
 
 
 def resolve_premises(ts, C: np.ndarray, premises) -> tuple[Premises, str]:
-    """(Premises, a scope note): a membership is measured only where it is known (or stated) to be.
+    """(Premises, a scope note): a membership factor counts as measured only when the model records that it
+    depends on measured states alone (or the user says so), **and** a check confirms it: the factor's values at
+    :data:`INDEPENDENCE_POINTS` points do not change when every other state is replaced by other values
+    (random, over the region and three times beyond it, and NaN). A factor that fails is refused by name; the
+    check is a sample, not a proof, and the scope says so.
 
     A sector model whose scheduling variables split into measured and unmeasured ones gets the split:
     the factors of the measured ones computed from y, the others estimated.
@@ -101,27 +117,78 @@ def resolve_premises(ts, C: np.ndarray, premises) -> tuple[Premises, str]:
         return Premises.every_rule(r, "measured" if r == 1 else "estimated", pairs), ""
     names = {ts.state_names[int(np.flatnonzero(row)[0])] for row in C if np.count_nonzero(row) == 1}
     known = premise_states(ts)
+    candidate, what = None, ""
     if known is not None:
         unmeasured = sorted(set(known) - names)
         if not unmeasured:
-            return Premises.every_rule(r, "measured", pairs), (
-                f"the memberships depend on {list(known)} only, all measured (the model's record of its premise "
-                "states)")
-        if premises == "measured":
+            candidate = Premises.every_rule(r, "measured", pairs)
+            what = f"the memberships depend on {list(known)} only, all measured (the model's record of its premise states"
+        elif premises == "measured":
             raise ParameterError(f"premises='measured': the memberships depend on {unmeasured}, which are not "
                                  f"measured ({sorted(names)} are): leave premises=None (estimated premises) or "
                                  "measure them")
-        factors = _factors(ts)
-        if factors is not None:
-            split = [set(states) <= names for states, _ in factors]
+        else:
+            factors = _factors(ts)
+            split = [set(states) <= names for states, _ in factors] if factors is not None else []
             if any(split):
-                return _split(ts, factors, split, pairs)
+                candidate, what = _split(ts, factors, split, pairs)
+    elif premises == "measured":
+        candidate = Premises.every_rule(r, "measured", pairs)
+        what = (f"the memberships depend on the measured states {sorted(names)} only: your statement "
+                "(premises='measured'")
+    if candidate is None:
         return Premises.every_rule(r, "estimated", pairs), ""
-    if premises == "measured":
-        return Premises.every_rule(r, "measured", pairs), (
-            f"the memberships depend on the measured states {sorted(names)} only: your statement "
-            "(premises='measured'), not checked: the model does not record its premise states")
-    return Premises.every_rule(r, "estimated", pairs), ""
+    moved = _depends_on_unmeasured(ts, candidate, names)
+    if moved:
+        raise ParameterError(f"the measured part of the memberships changes with the unmeasured states ({moved}): "
+                             "the model's record of what its memberships depend on (a scheduling variable's "
+                             "depends_on, a local model's premise states) or premises='measured' is wrong; fix it, "
+                             "or use premises='estimated'")
+    return candidate, (what + f"; checked at {INDEPENDENCE_POINTS} points with the other states varied, not "
+                              "proved)")
+
+
+def _depends_on_unmeasured(ts, premises: Premises, measured_names) -> str:
+    """"" when the measured factors are the same at sampled points whatever the unmeasured states are (the
+    marginals of h over the estimated index; for a split sector model, its measured scheduling variables, of
+    which those factors are functions); else where they differ."""
+    n, N = ts.n_states, INDEPENDENCE_POINTS
+    rng = np.random.default_rng(0)
+    region = ts.region or {}
+    lo = np.array([region.get(s, (-1.0, 1.0))[0] for s in ts.state_names])
+    hi = np.array([region.get(s, (-1.0, 1.0))[1] for s in ts.state_names])
+    mid, half = (lo + hi) / 2, (hi - lo) / 2
+    wide = np.where(np.arange(N)[:, None] < N // 2, 1.0, 3.0)  # half inside the box, half three times wider
+    X = mid + half * wide * rng.uniform(-1, 1, (N, n))
+    others = [k for k, s in enumerate(ts.state_names) if s not in measured_names]
+    onehot = np.eye(max(premises.measured) + 1)[list(premises.measured)]
+    factors = _factors(ts) if max(premises.estimated) > 0 else None
+    if factors is not None:  # a split sector model: its measured scheduling variables themselves (mu is theirs)
+        scheduling = [sv for sv, (states, _) in zip(ts.lpv.scheduling, factors) if set(states) <= set(measured_names)]
+
+    def mu(points):
+        with np.errstate(all="ignore"):
+            if factors is not None:
+                return np.stack([np.broadcast_to(np.asarray(sv.values(points), dtype=float), points.shape[:-1])
+                                 for sv in scheduling], -1)
+            return np.asarray(ts.memberships(points), dtype=float) @ onehot
+    base = mu(X)
+    for label, value in (("random values", lambda: mid + half * wide * rng.uniform(-1, 1, (N, n))),
+                         ("NaN", lambda: np.full((N, n), np.nan))):
+        Y = X.copy()
+        Y[:, others] = value()[:, others]
+        try:
+            moved = mu(Y)
+        except (ValueError, FloatingPointError, ParameterError):
+            if label == "NaN":
+                continue  # memberships that refuse NaN: the random values alone decide
+            raise
+        bad = ~np.all(np.isclose(moved, base, rtol=1e-12, atol=1e-12), axis=-1)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            return (f"at x = {np.array2string(X[k], precision=4)} with the unmeasured states set to {label}, mu = "
+                    f"{np.array2string(base[k], precision=4)} becomes {np.array2string(moved[k], precision=4)}")
+    return ""
 
 
 def _split(ts, factors, split, pairs) -> tuple[Premises, str]:
@@ -136,4 +203,4 @@ def _split(ts, factors, split, pairs) -> tuple[Premises, str]:
     names = [ts.lpv.scheduling[f].name for f in meas]
     others = [ts.lpv.scheduling[f].name for f in est]
     return pr, (f"the memberships of the scheduling variables {names} depend on measured states only and are "
-                f"computed from y; those of {others} are estimated (the model's record of its premise states)")
+                f"computed from y; those of {others} are estimated (the model's record of its premise states")
