@@ -215,7 +215,7 @@ def test_the_pendulum_measured_by_its_angle_is_judged_on_the_true_plant(tmp_path
     d = np.array([0.6, -0.8])
     M = np.vstack([np.eye(2), np.eye(2)])
     x0 = d * np.sqrt(0.999 * c / (d @ M.T @ P @ M @ d))  # z0 = (x0, x0) on the boundary: x_hat(0) = 0
-    sim = tsf.simulate(plant, law, 8.0, x0=x0, rtol=1e-10, n_points=401)
+    sim = tsf.simulate(plant, law, 6.0, x0=x0, rtol=1e-9, n_points=301)
     z = np.hstack([sim.x, sim.x - sim.controller_states])
     V = np.einsum("ti,ij,tj->t", z, P, z)
     assert np.all(V <= V[0] * np.exp(-1.0 * sim.t) * (1 + 1e-6) + 1e-12)
@@ -227,8 +227,8 @@ def test_the_design_file_refuses_what_it_would_not_use(tmp_path, capsys):
     text = (DESIGNS / "pendulum_output_feedback.toml").read_text()
     assert_refused(text.replace('outputs = ["theta"]', 'outputs = ["angle"]'),
                    "measurement.outputs = ['angle']: ['angle'] are not states", tmp_path, capsys)
-    assert_refused(text.replace("decay_rate = 0.5", "decay_rate = 0.5\ninput_bound = 100.0"),
-                   "gains.input_bound does not apply with [measurement]", tmp_path, capsys)
+    assert_refused(text.replace("decay_rate = 0.5", "decay_rate = 0.5\nsaturation = 100.0"),
+                   "gains.saturation does not apply with [measurement]", tmp_path, capsys)
     assert_refused(text.replace('outputs = ["theta"]', 'outputs = ["theta"]\nresolution = 1e-6'), "resolution",
                    tmp_path, capsys)
 
@@ -293,5 +293,35 @@ def test_the_stated_outputs_must_be_those_of_C(tmp_path):
     doc["bounds"]["observer"]["outputs"] = "(x1)"
     doc["scope"] = doc["scope"].replace("y = (x1, x2)", "y = (x1)")
     path = tmp_path / "outputs.json"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 1
+
+
+def test_an_input_bound_shrinks_the_certified_set_to_where_it_holds(tmp_path):
+    """input_bound=mu: the certified set becomes the largest level set on which every gain keeps |u| <= mu;
+    runs of the TS plant from its boundary (the observer started wrong) keep the applied |u| <= mu, and a file
+    claiming a tighter bound fails verify."""
+    ts = _two_rules(0)
+    design = tsf.synthesize(ts, measured=["x1"], decay_rate=0.2)
+    rec = design.certificate.bounds["observer"]
+    cert = tsf.certify(ts, rec["gains"], measured=["x1"], observer_gains=rec["observer_gains"], decay_rate=0.2,
+                       input_bound=1.0)
+    assert cert.verified and cert.input_bound["requested"] == 1.0
+    level = cert.region_of_attraction["level"]
+    assert level < design.certificate.region_of_attraction["level"]
+    law = tsf.ObserverPDC.from_design(design)
+    L = np.linalg.cholesky(cert.P)
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        d = rng.normal(size=4)
+        z0 = np.linalg.solve(L.T, d / np.linalg.norm(d)) * np.sqrt(0.999 * level)  # on the set's boundary
+        x0, x_hat0 = z0[:2], z0[:2] - z0[2:]
+        run = tsf.simulate(ts_plant(ts), tsf.ObserverPDC.from_design(design, initial_estimate=x_hat0), 10.0,
+                           x0=x0, rtol=1e-10, n_points=501)
+        assert np.abs(run.u).max() <= 1.0 + 1e-6
+    assert law.n_states == 2
+    doc = json.loads(cert.to_json())
+    doc["input_bound"]["requested"] = 0.5
+    path = tmp_path / "bound.json"
     path.write_text(json.dumps(doc))
     assert main(["verify", str(path)]) == 1

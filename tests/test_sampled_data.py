@@ -329,8 +329,6 @@ def test_the_sampled_pendulum_design_is_judged_on_the_continuous_plant(tmp_path,
     (_PS.replace("omega_max = 2.0", "omega_max = 2.0\ndt = 0.05"), "model.dt does not apply with gains.sampling_period"),
     (_PS.replace("decay_rate = 0.5", "decay_rate = 'max'"), "gains.decay_rate = \"max\" is not available with "
                                                            "gains.sampling_period"),
-    (_PS.replace("decay_rate = 0.5", "decay_rate = 0.5\ninput_bound = 10.0"),
-     "gains.input_bound does not apply with gains.sampling_period"),
     (_PS.replace("sampling_period = 0.05", "sampling_period = -1.0"), "gains.sampling_period must be > 0"),
     (_PS.replace("sampling_period = 0.05", "sampling_period = 10.0"), "shorter than one sampling period"),
     (_PS.replace('method = "synthesis"', 'method = "rulewise-lqr"\nQ = [1, 1]\nR = [1]'),
@@ -369,3 +367,39 @@ def test_the_certified_digital_law_exported_to_python_control():
         assert np.allclose(sys.output(0.0, [], x), -(w[0] * Ks[0] @ x + w[1] * Ks[1] @ x))
     with pytest.raises(ParameterError, match="not the period"):
         tsf.pdc_iosystem(tsf.discretize(ts, 0.1), K, dt=0.2)
+
+
+def test_an_input_bound_on_the_sampled_loop_holds_along_held_runs(tmp_path):
+    """input_bound=mu with sampling_period: the certified set shrinks to where every held gain keeps
+    |u| <= mu (x(t_k)^T P x(t_k) <= V(t_k) <= V(0)); runs of the true plant from its boundary under the held law,
+    sampled every T and with random gaps, keep |u| <= mu; a file claiming a tighter bound fails verify."""
+    m, k, k3, c = 0.5, 2.0, 200.0, 0.1
+
+    def f(t, x, u):
+        q, w = x[..., 0], x[..., 1]
+        return np.stack([w, (-k * q - k3 * q**3 - c * w + u[..., 0]) / m], axis=-1)
+    plant = tsf.NonlinearPlant(f, ["q", "w"], ["F"])
+    q2 = tsf.SchedulingVariable("q2", lambda x: x[..., 0] ** 2, ("q",))
+    lpv = tsf.QuasiLPV(np.array([[0.0, 1.0], [-k / m, -c / m]]), np.array([[0.0], [1.0 / m]]),
+                       (np.array([[0.0, 0.0], [-k3 / m, 0.0]]),), (np.zeros((2, 1)),), (q2,), ("q", "w"), ("F",))
+    ts = tsf.sector_model(lpv, {"q": (-0.3, 0.3), "w": (-1.5, 1.5)})
+    T, mu = 0.05, 2.0
+    K = tsf.synthesize(ts, sampling_period=T, decay_rate=0.5).gains
+    free = tsf.certify(ts, K, sampling_period=T)
+    cert = tsf.certify(ts, K, sampling_period=T, input_bound=mu)
+    assert free.verified and cert.verified and cert.input_bound["requested"] == mu
+    level = cert.region_of_attraction["level"]
+    assert level < free.region_of_attraction["level"]
+    L = np.linalg.cholesky(cert.P)
+    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    X0 = np.sqrt(0.999 * level) * np.linalg.solve(L.T, np.vstack([np.cos(angles), np.sin(angles)])).T
+    law = tsf.PDC(ts, K)
+    for times in (None, np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(T / 2, T, 400)])):
+        for x0 in X0:
+            run = tsf.simulate(plant, law, 3.0, x0=x0, dt=T, sample_times=times, n_points=301)
+            assert np.abs(run.u).max() <= mu * (1 + 1e-9)
+    doc = json.loads(cert.to_json())
+    doc["input_bound"]["requested"] = mu / 2
+    path = tmp_path / "bound.json"
+    path.write_text(json.dumps(doc))
+    assert main(["verify", str(path)]) == 1

@@ -40,8 +40,8 @@ _PROVED: dict[str, frozenset] = {
     "discrete": frozenset({"decay_rate", "input_bound", "bounds:discrete"}),
     "parameter-dependent": frozenset({"decay_rate", "bounds:parameter_dependent"}),
     "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
-    "sampled-data": frozenset({"decay_rate", "bounds:sampled_data", "region_of_attraction"}),
-    "observer-based": frozenset({"decay_rate", "bounds:observer", "region_of_attraction"}),
+    "sampled-data": frozenset({"decay_rate", "input_bound", "bounds:sampled_data", "region_of_attraction"}),
+    "observer-based": frozenset({"decay_rate", "input_bound", "bounds:observer", "region_of_attraction"}),
 }
 
 

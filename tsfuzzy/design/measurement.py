@@ -13,8 +13,9 @@ estimation error), and the validation runs the true plant with the
 observer-based law (:class:`tsfuzzy.ObserverPDC`) started at the
 equilibrium, x_hat(0) = 0, so every run starts with the estimation error
 e(0) = x(0); each run is judged against V(x, e) <= e^(-2 alpha t) V(x0, x0).
-Only ``gains.method = "synthesis"`` with a decay rate applies (no input or
-output bounds, saturation, disturbance model, parameter box, sampled-data or
+Only ``gains.method = "synthesis"`` with a decay rate and an input bound
+applies (the bound holds on the certified set, shrunk to where it holds; no
+output bound, saturation, disturbance model, parameter box, sampled-data or
 discrete-time law yet); every other key is refused by name.
 """
 
@@ -31,7 +32,7 @@ __all__ = ["MeasurementSpec", "parse_measurement", "check_measurement", "observe
 MEASUREMENT_KEYS = ("outputs", "premises")
 
 #: the keys of [gains] an observer-based synthesis does not combine with its LMIs
-_NOT_WITH_OBSERVER = ("relaxation", "degree", "input_bound", "x0", "phi", "saturation", "gain_bound", "hinf",
+_NOT_WITH_OBSERVER = ("relaxation", "degree", "x0", "phi", "saturation", "gain_bound", "hinf",
                       "lyapunov", "membership_rate", "sampling_period", "objective")
 
 

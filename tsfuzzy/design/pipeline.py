@@ -198,10 +198,10 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
             raise DesignFileError(f"{spec.path}: measurement.outputs = {list(spec.measurement.outputs)}: {missing} "
                                   f"are not states of the model ({', '.join(ts.state_names)})")
         design = synthesize(ts, measured=list(spec.measurement.outputs), premises=spec.measurement.premises,
-                            decay_rate=g.decay_rate)
+                            decay_rate=g.decay_rate, input_bound=g.input_bound)
         return design.gains, design.certificate
     if g.sampling_period is not None:  # a held law on the continuous model (input-delay approach)
-        design = synthesize(ts, sampling_period=g.sampling_period, decay_rate=g.decay_rate)
+        design = synthesize(ts, sampling_period=g.sampling_period, decay_rate=g.decay_rate, input_bound=g.input_bound)
         return design.gains, design.certificate
     if g.method == "synthesis":
         design = synthesize(ts, g.relaxation, degree=g.degree, decay_rate=g.decay_rate, input_bound=g.input_bound,

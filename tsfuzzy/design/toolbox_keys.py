@@ -117,7 +117,7 @@ def _one_period_at_least(spec: Any, v: Any, T: float, key: str) -> None:
 
 
 #: the keys of ``[gains]`` a sampled-data synthesis does not combine with its LMIs
-_NOT_WITH_SAMPLED = ("relaxation", "degree", "input_bound", "x0", "phi", "saturation", "gain_bound",
+_NOT_WITH_SAMPLED = ("relaxation", "degree", "x0", "phi", "saturation", "gain_bound",
                      "scale", "hinf", "lyapunov", "membership_rate")
 
 

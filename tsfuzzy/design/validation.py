@@ -160,17 +160,22 @@ def claim_of(spec, plant, ts, cert) -> Claim:
         return Claim("model only", P, idx=idx, text="no region of attraction: the certificate covers no plant run")
     if cert.family == "observer-based":  # V(z) of z = (x, e), the observer started at x_hat(0) = 0: e(0) = x(0)
         rate = float(cert.decay_rate or 0.0)
-        return Claim("decay", P, rate, float(roa["level"]), idx, observer=True, text=(
-            f"z(t)^T P z(t) <= z0^T P z0 exp(-2 * {rate:.4g} t), z = (x, e = x - x_hat), for starts with z0^T P z0 "
-            f"<= {fmt_down(float(roa['level']))} (the region-of-attraction estimate of the joint loop), the observer "
-            "started at x_hat(0) = 0 (so e(0) = x(0)) and the law reading the measured outputs only"))
+        ib = (float(cert.input_bound["achieved"]), float(roa["level"])) if cert.input_bound else None
+        text = (f"z(t)^T P z(t) <= z0^T P z0 exp(-2 * {rate:.4g} t), z = (x, e = x - x_hat), for starts with z0^T P "
+                f"z0 <= {fmt_down(float(roa['level']))} (the region-of-attraction estimate of the joint loop), the "
+                "observer started at x_hat(0) = 0 (so e(0) = x(0)) and the law reading the measured outputs only")
+        if ib:
+            text += f"; |u| <= {fmt_up(ib[0])} inside that set"
+        return Claim("decay", P, rate, float(roa["level"]), idx, ib, observer=True, text=text)
     if cert.family == "sampled-data":  # x^T P x <= V(t) <= V(0) = x0^T P x0 (the state held before t = 0)
         T = float(cert.bounds["sampled_data"]["sampling_period"])
         rate = float(cert.decay_rate or 0.0)
-        return Claim("decay", P, rate, float(roa["level"]), idx, text=(
+        ib = (float(cert.input_bound["achieved"]), float(roa["level"])) if cert.input_bound else None
+        return Claim("decay", P, rate, float(roa["level"]), idx, ib, text=(
             f"x(t)^T P x(t) <= x0^T P x0 exp(-2 * {rate:.4g} t) at all t for x0 with x0^T P x0 <= {fmt_down(float(roa['level']))} (the "
             f"region-of-attraction estimate), under the law sampled every {T:g} s and held (P bounds the "
-            "certified functional V from below, and V(0) = x0^T P x0)"))
+            "certified functional V from below, and V(0) = x0^T P x0)"
+            + (f"; |u| <= {fmt_up(ib[0])} along every such run" if ib else "")))
     if cert.family == "fuzzy-lyapunov":  # V non-quadratic: P (= P_hi) only says who is covered
         fc, text = fuzzy_claim(ts, cert)
         return Claim("fuzzy", P, 0.0, float(roa["level"]), idx, text=text, fuzzy=fc)

@@ -22,7 +22,7 @@ from .certificate import Certificate
 from .common import start_level
 
 __all__ = ["RecheckRow", "FileRecheck", "FileData", "agreement_row", "finish", "bad", "shaped", "matrix",
-           "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "rate_of",
+           "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "input_bound_rows", "rate_of",
            "ellipsoid_bound_row", "region_level_row", "extent_rows", "region_rows", "with_region_rows", "scaling_of",
            "BOUND_SLACK", "CLAIM_SLACK"]
 
@@ -258,6 +258,19 @@ def input_reach(K: np.ndarray, Pinv: np.ndarray, level: float) -> float:
     """max_j max |u| = |K_j x| on x^T P x <= level: sqrt(level) max_j ||K_j P^-1/2||_2 (the stated "achieved")."""
     return float(np.sqrt(max(level, 0.0)) * max(np.sqrt(max(float(np.linalg.eigvalsh(Kj @ Pinv @ Kj.T).max()), 0.0))
                                                 for Kj in K))
+
+
+def input_bound_rows(cert: Certificate, K: np.ndarray, Pinv: np.ndarray, level: float, where: str) -> list:
+    """The stated input bound: max |u| = |K_j x| on the set ``where`` (level ``level``) within the requested
+    bound, and the stated achieved value that maximum (both recomputed from P)."""
+    bound = cert.input_bound
+    if bound is None:
+        raise bad("input_bound", "is null: no input bound to re-check")
+    achieved = input_reach(K, Pinv, level)
+    req = float(bound["requested"])
+    return [RecheckRow(f"input bound max |u| <= {req:g} on {where} <= {level:.6g}",
+                       1.0 - achieved / (req * (1 + BOUND_SLACK)), 0.0),
+            agreement_row("input bound: achieved max |u| on the ellipsoid", bound["achieved"], achieved)]
 
 
 def rate_of(cert: Certificate) -> float:

@@ -11,7 +11,7 @@ from .observer import certify_observer, synthesize_observer
 
 __all__ = ["FAMILY"]
 
-_OPTIONS = ("measured", "observer_gains", "premises", "decay_rate", "solver", "tolerance")
+_OPTIONS = ("measured", "observer_gains", "premises", "decay_rate", "input_bound", "solver", "tolerance")
 
 
 def _certify(req: Request):
@@ -30,7 +30,7 @@ FAMILY = Family(
     takes=dict({k: None for k in _OPTIONS}, relaxation=("wtg1996",), degree=(1,), backend=("auto", "cvxpy"),
                explain=(True, False), scale=(True,)),
     why_not="its LMIs (the joint loop of the plant, the TS observer and the PDC law on the estimate) certify the "
-            "undisturbed loop with a decay rate; no input or output bounds, saturation, disturbance, cost or L2 "
-            "gain yet",
+            "undisturbed loop with a decay rate and an input bound on the certified set; no output bound, "
+            "saturation, disturbance, cost or L2 gain yet",
     applies=lambda req: req.get("measured") is not None,
     certify=_certify, synthesize=_synthesize, file_rows=with_region_rows(observer_file_rows), reference=REFERENCE)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.certificate import Certificate
-from ...core.file_data import RecheckRow, bad, matrix
+from ...core.file_data import RecheckRow, bad, input_bound_rows, matrix
 from ....exceptions import ParameterError
 from .joint import Premises, joint_loop
 from .measured import describe_outputs
@@ -72,6 +72,11 @@ def observer_file_rows(cert: Certificate, data) -> list:
         return out
     _, _, rows = recheck(loop, data.P, cert.tolerance, alpha)
     out += [RecheckRow(str(label), m_, cert.tolerance) for label, m_ in rows]
+    if cert.input_bound is not None:
+        roa = cert.region_of_attraction
+        if not roa:
+            raise bad("input_bound", "an observer-based input bound holds on the region of attraction; none is stated")
+        out += input_bound_rows(cert, data.K, np.linalg.inv(data.P), float(roa["level"]), "z^T P z")
     scope = cert.scope or ""
     outputs = describe_outputs(C, list(cert.state_names)[:n])  # the outputs C measures, never the record's text
     out.append(RecheckRow.check(f"the stated outputs are those C measures: y = {outputs}",

@@ -18,6 +18,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ...._validation import check_real
 from ....exceptions import ParameterError
 from ....lmi.direct import sym
 from ....lmi.scaling import identity
@@ -28,6 +29,7 @@ from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, model_info, refusal_certificate,
                             region_of_attraction, setup_for)
 from ...core.evidence import Evidence, _names_and_units
+from ...core.input_level import input_bounded_region
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .joint import JointLoop, error_names, joint_loop
@@ -127,8 +129,14 @@ def _per_rule(ts, K):
     return K if K.shape[0] == ts.n_rules else np.repeat(K, ts.n_rules, axis=0)
 
 
-def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, extra: str = "") -> Certificate:
+def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, input_bound=None,
+         extra: str = "") -> Certificate:
     alpha = _rate(decay_rate)
+    if input_bound is not None:
+        input_bound = check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
+        if not (ts.exact and ts.region):
+            raise ParameterError("input_bound with measured= bounds |u| on the certified set, the region of "
+                                 "attraction of a model exact on its region (tsf.sector_model); this model has none")
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
     setup = setup_for(ts, K, "wtg1996", 1)
     Kr, Lr = _per_rule(ts, K), L
@@ -172,6 +180,10 @@ def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, ext
     rate = "decreases" if alpha == 0 else f"decays at rate 2 x {alpha:g} (V(t) <= e^(-2 alpha t) V(0))"
     notes = [f"V = z^T P z of z = (x, e = x - x_hat) {rate} along the joint loop of the plant, the TS observer "
              f"and the PDC law on the estimate ({REFERENCE}); the estimation error decays with it"] + list(notes)
+    bound = None
+    if roa and input_bound is not None:
+        roa, bound, said = input_bounded_region(roa, found, loop.gains, input_bound, names, var="z")
+        notes.append(said)
     if roa:
         notes.append(f"every start with (x0, x0 - x_hat0) in z^T P z <= {roa['level']:.4g} stays in the model's "
                      "region: the initial estimate's error counts in that set")
@@ -189,12 +201,12 @@ def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, ext
                         **units)
     cert = Certificate(verified=True, status="certified", reasons=tuple(notes), verified_margin=worst, P=found,
                        decay_rate=alpha if decay_rate is not None else None, region_of_attraction=roa,
-                       bounds={"observer": record}, conditions=tuple(rows), evidence=evidence, **common, **base)
+                       input_bound=bound, bounds={"observer": record}, conditions=tuple(rows), evidence=evidence, **common, **base)
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
 def certify_observer(ts, gains: ArrayLike, *, measured, observer_gains: ArrayLike, premises: str | None = None,
-                     decay_rate: float | None = None, solver: str = "CLARABEL",
+                     decay_rate: float | None = None, input_bound: float | None = None, solver: str = "CLARABEL",
                      tolerance: float = 1e-9) -> Certificate:
     """Certify PDC gains run on the estimate of a TS observer with gains L: the joint loop in (x, e).
 
@@ -217,6 +229,10 @@ def certify_observer(ts, gains: ArrayLike, *, measured, observer_gains: ArrayLik
         premise states is your statement, said in the scope.
     decay_rate : float, optional
         alpha >= 0: V(z) <= e^(-2 alpha t) V(z(0)), for the plant state and the estimation error together.
+    input_bound : float, optional
+        mu: also |u| <= mu on the certified set (a model exact on its region): the region of attraction is
+        the largest level set of V inside the region on which every gain keeps |u| <= mu, so every run from
+        it keeps |u| <= mu (``cert.input_bound``).
     solver, tolerance
         As :func:`tsfuzzy.certify`.
 
@@ -242,7 +258,8 @@ def certify_observer(ts, gains: ArrayLike, *, measured, observer_gains: ArrayLik
     ts, C, outputs, prem, note = _prepare(ts, measured, premises)
     K = check_gains(ts, gains)
     L = check_observer_gains(ts, observer_gains, C.shape[0])
-    return _run(ts, C, outputs, prem, note, K, L, decay_rate=decay_rate, solver=solver, tolerance=tolerance)
+    return _run(ts, C, outputs, prem, note, K, L, decay_rate=decay_rate, solver=solver, tolerance=tolerance,
+                input_bound=input_bound)
 
 
 def _best_then_least(problems, solver):
@@ -341,13 +358,15 @@ def _scalings(ts):
 
 
 def synthesize_observer(ts, *, measured, premises: str | None = None, decay_rate: float | None = None,
-                        solver: str = "CLARABEL", tolerance: float = 1e-9) -> Design:
+                        input_bound: float | None = None, solver: str = "CLARABEL", tolerance: float = 1e-9) -> Design:
     """PDC gains and TS observer gains for the joint loop, by the two-step procedure, then certified.
 
     Step 1 finds state-feedback PDC gains with the decay rate, step 2 the
     observer gains L_j with those gains fixed (:mod:`.lmis`); the pair is then
     certified by :func:`certify_observer` (solved again with a full P and
-    re-checked in numpy), which alone decides.
+    re-checked in numpy), which alone decides. ``input_bound`` is not imposed
+    on the synthesis: the certified set is shrunk to where it holds (as
+    :func:`certify_observer` does).
 
     Returns
     -------
@@ -377,7 +396,7 @@ def synthesize_observer(ts, *, measured, premises: str | None = None, decay_rate
                                           "smaller rate or more measured outputs"], None, "no synthesis point")
         return Design(gains=None, certificate=cert, ts=ts, observer_gains=None)
     cert = _run(ts, C, outputs, prem, note, K, L, decay_rate=decay_rate, solver=args.solver,
-                tolerance=args.tolerance, extra="gains by the two-step procedure (state feedback, then the observer "
+                tolerance=args.tolerance, input_bound=input_bound, extra="gains by the two-step procedure (state feedback, then the observer "
                                                 "with those gains fixed), then certified on the joint loop")
     if not cert.verified:
         return Design(gains=None, certificate=cert, ts=ts, observer_gains=None)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ...core.certificate import Certificate
 from ...core.file_data import (BOUND_SLACK, FileData, RecheckRow, agreement_row, bad, ellipsoid_bound_row,
-                               extent_rows, input_reach, level_of, lmi_rows, rate_of, region_level_row,
+                               extent_rows, input_bound_rows, level_of, lmi_rows, rate_of, region_level_row,
                                relaxation_of, stored_slacks)
 from ...core.problem import Setup
 from .formulation import recheck
@@ -31,13 +31,7 @@ def pdc_file_rows(cert: Certificate, data: FileData) -> list:
     if Pinv is None:
         return out
     if cert.input_bound is not None:
-        level = level_of(cert, data.P, "input_bound")
-        achieved = input_reach(data.K, Pinv, level)
-        req = float(cert.input_bound["requested"])
-        out.append(RecheckRow(f"input bound max |u| <= {req:g} on x^T P x <= {level:.6g}",
-                              1.0 - achieved / (req * (1 + BOUND_SLACK)), 0.0))
-        out.append(agreement_row("input bound: achieved max |u| on the ellipsoid", cert.input_bound["achieved"],
-                                 achieved))
+        out += input_bound_rows(cert, data.K, Pinv, level_of(cert, data.P, "input_bound"), "x^T P x")
     if cert.output_bound is not None:
         c = ev.output_bound_row
         if c is None:

@@ -10,7 +10,7 @@ from .sampled import certify_sampled, synthesize_sampled
 
 __all__ = ["FAMILY"]
 
-_OPTIONS = ("sampling_period", "decay_rate", "solver", "tolerance")
+_OPTIONS = ("sampling_period", "decay_rate", "input_bound", "solver", "tolerance")
 
 
 def _certify(req: Request):
@@ -26,7 +26,8 @@ FAMILY = Family(
     takes=dict({k: None for k in _OPTIONS}, relaxation=("wtg1996",), degree=(1,), backend=("auto", "cvxpy"),
                explain=(True, False), scale=(True,)),
     why_not="its LMIs (the input-delay approach, every pair (rule, gain) a vertex) certify the stability of the "
-            "undisturbed sampled loop, with a decay rate; no bounds, saturation, disturbance, cost or L2 gain yet",
+            "undisturbed sampled loop, with a decay rate and an input bound on the certified set; no output bound, "
+            "saturation, disturbance, cost or L2 gain yet",
     applies=lambda req: req.get("sampling_period") is not None,
     certify=_certify, synthesize=_synthesize, file_rows=with_region_rows(sampled_file_rows), ties_gains=True,
     reference=REFERENCE)

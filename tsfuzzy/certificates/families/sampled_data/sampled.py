@@ -30,6 +30,7 @@ from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
                             region_of_attraction, setup_for)
 from ...core.evidence import Evidence, _names_and_units
+from ...core.input_level import input_bounded_region
 from ...core.search import refine, rule_scalings, widen
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .lmis import REFERENCE, analysis_blocks, park_block, synthesis_blocks
@@ -172,8 +173,20 @@ def _rate(ts, decay_rate) -> float:
     return float(check_arguments(ts, synthesis=False, decay_rate=decay_rate).decay_rate or 0.0)
 
 
-def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "") -> Certificate:
+def _check_input_bound(ts, input_bound):
+    """mu > 0 on a model exact on its region (the bound holds on the certified set), or None."""
+    if input_bound is None:
+        return None
+    mu = check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
+    if not (ts.exact and ts.region):
+        raise ParameterError("input_bound with sampling_period bounds |u| on the certified set, the region of "
+                             "attraction of a model exact on its region (tsf.sector_model); this model has none")
+    return mu
+
+
+def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, input_bound=None, note: str = "") -> Certificate:
     ts, T = _check_model(ts, sampling_period)
+    mu = _check_input_bound(ts, input_bound)
     K = check_gains(ts, K)  # one gain per rule (a premise's gain repeated at its parameter vertices)
     alpha = _rate(ts, decay_rate)
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
@@ -214,6 +227,10 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "
                            **base)
     P, P2, P3, R, S, U, N = found
     roa, notes = region_of_attraction(ts, P)
+    bound = None
+    if roa and mu is not None:  # |u(t)| = |K_p x(t_k)| and x(t_k)^T P x(t_k) <= V(t_k) <= V(0) = x0^T P x0
+        roa, bound, said = input_bounded_region(roa, P, gains, mu, ts.state_names)
+        notes = list(notes) + [said + " (u = -K_p x(t_k), and x(t_k)^T P x(t_k) <= V(t_k) <= V(0))"]
     rate = "decreases" if alpha == 0 else f"decays at rate 2 x {alpha:g} (x^T P x <= e^(-2 alpha t) x0^T P x0)"
     notes = [f"V = x^T P x + T int int x'^T R x' + (T - tau) int x'^T U x' {rate} along the sampled loop for every sampling sequence with "
              f"gaps <= {T:g} s ({REFERENCE})"] + list(notes)
@@ -232,13 +249,13 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, note: str = "
                         **_names_and_units(ts))
     cert = Certificate(verified=True, status="certified", reasons=tuple(notes), verified_margin=worst, P=P,
                        decay_rate=alpha if decay_rate is not None else None,
-                       region_of_attraction=roa, bounds={"sampled_data": record}, conditions=tuple(rows),
+                       region_of_attraction=roa, input_bound=bound, bounds={"sampled_data": record}, conditions=tuple(rows),
                        evidence=evidence, **common, **base)
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
 def certify_sampled(ts, gains: ArrayLike, *, sampling_period: float, decay_rate: float | None = None,
-                    solver: str = "CLARABEL", tolerance: float = 1e-9) -> Certificate:
+                    input_bound: float | None = None, solver: str = "CLARABEL", tolerance: float = 1e-9) -> Certificate:
     """Certify PDC gains run as a sampled-data law (zero-order hold, sampled premises) on the continuous model.
 
     Parameters
@@ -251,6 +268,9 @@ def certify_sampled(ts, gains: ArrayLike, *, sampling_period: float, decay_rate:
         T > 0: the longest time between two samples (every shorter or uneven gap is covered too).
     decay_rate : float, optional
         alpha >= 0: also x^T P x <= e^(-2 alpha t) x0^T P x0 along the sampled loop.
+    input_bound : float, optional
+        mu: also |u| <= mu along every run from the certified set (a model exact on its region): the region
+        of attraction shrunk to where every held gain keeps |u| <= mu (not imposed on a synthesis).
     solver, tolerance
         As :func:`tsfuzzy.certify`.
 
@@ -281,11 +301,12 @@ def certify_sampled(ts, gains: ArrayLike, *, sampling_period: float, decay_rate:
     False
     """
     K = check_gains(check_model(ts), gains)
-    return _run(ts, K, sampling_period, decay_rate=decay_rate, solver=solver, tolerance=tolerance)
+    return _run(ts, K, sampling_period, decay_rate=decay_rate, solver=solver, tolerance=tolerance,
+                input_bound=input_bound)
 
 
-def synthesize_sampled(ts, *, sampling_period: float, decay_rate: float | None = None, solver: str = "CLARABEL",
-                       tolerance: float = 1e-9) -> Design:
+def synthesize_sampled(ts, *, sampling_period: float, decay_rate: float | None = None,
+                       input_bound: float | None = None, solver: str = "CLARABEL", tolerance: float = 1e-9) -> Design:
     """Find PDC gains certified for the sampled-data loop with gaps up to ``sampling_period``.
 
     The synthesis form of :mod:`.lmis` at each descriptor scalar eps of
@@ -313,7 +334,7 @@ def synthesize_sampled(ts, *, sampling_period: float, decay_rate: float | None =
             if K is None:
                 continue
             cert = _run(ts, K, T, decay_rate=decay_rate, solver=args.solver, tolerance=args.tolerance,
-                        note=f"gains synthesized with P3 = {e:g} T P2 ({sc.method} scaling)")
+                        input_bound=input_bound, note=f"gains synthesized with P3 = {e:g} T P2 ({sc.method} scaling)")
             if cert.verified:
                 return Design(gains=cert.gains, certificate=cert, ts=ts)
             last = cert
