@@ -403,3 +403,19 @@ def test_an_input_bound_on_the_sampled_loop_holds_along_held_runs(tmp_path):
     path = tmp_path / "bound.json"
     path.write_text(json.dumps(doc))
     assert main(["verify", str(path)]) == 1
+
+
+def test_an_input_bound_that_states_nothing_is_refused(tmp_path):
+    """A bound so small that its level underflows, or so large that squaring it overflows, is refused or
+    harmless by name (found by a review); a file whose requested bound is made <= 0 is refused by verify."""
+    ts = tsf.TSModel.from_matrices([[[0.0]]], [[[1.0]]], region={"x1": (-1.0, 1.0)}, exact=True)
+    with pytest.raises(ParameterError, match="leaves no certified set"):
+        tsf.certify(ts, [[1.0]], sampling_period=0.5, input_bound=1e-300)
+    big = tsf.certify(ts, [[1.0]], sampling_period=0.5, input_bound=1e300)
+    assert big.verified and big.input_bound["achieved"] <= 1e300
+    doc = json.loads(big.to_json())
+    for value in (-2.0, 0.0):
+        doc["input_bound"]["requested"] = value
+        path = tmp_path / "bound.json"
+        path.write_text(json.dumps(doc))
+        assert main(["verify", str(path)]) != 0

@@ -268,6 +268,8 @@ def input_bound_rows(cert: Certificate, K: np.ndarray, Pinv: np.ndarray, level: 
         raise bad("input_bound", "is null: no input bound to re-check")
     achieved = input_reach(K, Pinv, level)
     req = float(bound["requested"])
+    if not (np.isfinite(req) and req > 0):
+        raise bad("input_bound/requested", f"{req!r} must be a number > 0 (a bound |u| <= requested)")
     return [RecheckRow(f"input bound max |u| <= {req:g} on {where} <= {level:.6g}",
                        1.0 - achieved / (req * (1 + BOUND_SLACK)), 0.0),
             agreement_row("input bound: achieved max |u| on the ellipsoid", bound["achieved"], achieved)]

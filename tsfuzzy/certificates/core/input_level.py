@@ -14,7 +14,24 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["input_bounded_region"]
+from ..._validation import check_real
+from ...exceptions import ParameterError
+
+__all__ = ["input_bounded_region", "check_input_bound"]
+
+
+def check_input_bound(ts, input_bound, trigger: str) -> float | None:
+    """mu > 0 on a model exact on its region (the bound holds on the certified set), or None.
+
+    ``trigger`` names the family's option in the refusal ("sampling_period", "measured=").
+    """
+    if input_bound is None:
+        return None
+    mu = check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
+    if not (ts.exact and ts.region):
+        raise ParameterError(f"input_bound with {trigger} bounds |u| on the certified set, the region of "
+                             "attraction of a model exact on its region (tsf.sector_model); this model has none")
+    return mu
 
 
 def input_bounded_region(roa: dict, P: np.ndarray, gains: np.ndarray, mu: float, names,
@@ -27,7 +44,14 @@ def input_bounded_region(roa: dict, P: np.ndarray, gains: np.ndarray, mu: float,
     Pinv = np.linalg.inv(P)
     reach = float(np.sqrt(max(float(np.linalg.eigvalsh(Kk @ Pinv @ Kk.T).max()) for Kk in gains)))
     level = float(roa["level"])
-    shrunk = min(level, (mu / reach) ** 2) if reach > 0 else level
+    shrunk = level
+    if reach > 0 and mu / reach < np.sqrt(level):  # (compared as square roots: no overflow for a huge mu)
+        shrunk = (mu / reach) ** 2
+        if np.sqrt(shrunk) * reach > mu:  # rounding: never state a set on which the bound is exceeded
+            shrunk = np.nextafter(shrunk, 0.0) * (1 - 1e-12)
+    if not (np.isfinite(shrunk) and shrunk > 1e-300 and np.sqrt(shrunk) * reach <= mu):
+        raise ParameterError(f"input_bound={mu!r} leaves no certified set that can be stated (the level it allows, "
+                             f"{shrunk!r}, is not a normal positive number): give a larger bound")
     note = (f"|u| <= {mu:g} on the certified set {var}^T P {var} <= {shrunk:.4g} (so along every run from it: V "
             "never grows)" + ("" if shrunk >= level else f", the region of attraction shrunk from {level:.4g} to "
                                                           "meet it"))

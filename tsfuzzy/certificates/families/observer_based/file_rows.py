@@ -15,7 +15,7 @@ import numpy as np
 from ...core.certificate import Certificate
 from ...core.file_data import RecheckRow, bad, input_bound_rows, matrix
 from ....exceptions import ParameterError
-from .joint import Premises, joint_loop
+from .joint import Premises, error_names, joint_loop
 from .measured import describe_outputs
 from .observer import OBSERVER_MARK, recheck, scope_clause
 
@@ -60,11 +60,16 @@ def observer_file_rows(cert: Certificate, data) -> list:
     if len(premises.measured) != r or rec.get("premises") != premises.kind:
         raise bad("bounds/observer/premises", f"{rec.get('premises')!r} with {len(premises.measured)} rules does "
                                               f"not fit the rule premises ({premises.kind!r}, {r} rules)")
+    names = list(cert.state_names)[:n]
+    out_rows = [RecheckRow.check("the states are the plant's and their estimation errors, in that order, and the "
+                                 "region bounds plant states only",
+                                 list(cert.state_names) == names + list(error_names(names))
+                                 and set(cert.region or {}) <= set(names))]
     loop = joint_loop(A, B, C, K, L, premises)
     same = (loop.A.shape == data.A.shape and np.array_equal(loop.A, data.A) and loop.B.shape == data.B.shape
             and np.array_equal(loop.B, data.B) and data.K.shape == loop.K.shape and np.array_equal(loop.K, data.K))
-    out = [RecheckRow.check("the evidence's rules and gains are the joint loop of the recorded plant, C, K and L",
-                            same)]
+    out = out_rows + [RecheckRow.check("the evidence's rules and gains are the joint loop of the recorded plant, C, "
+                                       "K and L", same)]
     alpha = 0.0 if cert.decay_rate is None else float(cert.decay_rate)
     if not (np.isfinite(alpha) and alpha >= 0):
         raise bad("decay_rate", f"{alpha!r} must be a number >= 0")

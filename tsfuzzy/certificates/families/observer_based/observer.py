@@ -18,7 +18,6 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ...._validation import check_real
 from ....exceptions import ParameterError
 from ....lmi.direct import sym
 from ....lmi.scaling import identity
@@ -29,7 +28,7 @@ from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, model_info, refusal_certificate,
                             region_of_attraction, setup_for)
 from ...core.evidence import Evidence, _names_and_units
-from ...core.input_level import input_bounded_region
+from ...core.input_level import check_input_bound, input_bounded_region
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .joint import JointLoop, error_names, joint_loop
@@ -132,11 +131,7 @@ def _per_rule(ts, K):
 def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, input_bound=None,
          extra: str = "") -> Certificate:
     alpha = _rate(decay_rate)
-    if input_bound is not None:
-        input_bound = check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
-        if not (ts.exact and ts.region):
-            raise ParameterError("input_bound with measured= bounds |u| on the certified set, the region of "
-                                 "attraction of a model exact on its region (tsf.sector_model); this model has none")
+    input_bound = check_input_bound(ts, input_bound, "measured=")
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
     setup = setup_for(ts, K, "wtg1996", 1)
     Kr, Lr = _per_rule(ts, K), L
@@ -383,6 +378,7 @@ def synthesize_observer(ts, *, measured, premises: str | None = None, decay_rate
     """
     ts, C, outputs, prem, note = _prepare(ts, measured, premises)
     alpha = _rate(decay_rate)
+    check_input_bound(ts, input_bound, "measured=")  # before any solve
     args = check_arguments(ts, synthesis=True, tolerance=tolerance, solver=solver)
     K = _feedback_gains(ts, alpha, args.solver)
     L = None if K is None else _observer_gains(ts, C, K, prem, alpha, args.solver)

@@ -30,7 +30,7 @@ from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
                             region_of_attraction, setup_for)
 from ...core.evidence import Evidence, _names_and_units
-from ...core.input_level import input_bounded_region
+from ...core.input_level import check_input_bound, input_bounded_region
 from ...core.search import refine, rule_scalings, widen
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .lmis import REFERENCE, analysis_blocks, park_block, synthesis_blocks
@@ -173,20 +173,9 @@ def _rate(ts, decay_rate) -> float:
     return float(check_arguments(ts, synthesis=False, decay_rate=decay_rate).decay_rate or 0.0)
 
 
-def _check_input_bound(ts, input_bound):
-    """mu > 0 on a model exact on its region (the bound holds on the certified set), or None."""
-    if input_bound is None:
-        return None
-    mu = check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
-    if not (ts.exact and ts.region):
-        raise ParameterError("input_bound with sampling_period bounds |u| on the certified set, the region of "
-                             "attraction of a model exact on its region (tsf.sector_model); this model has none")
-    return mu
-
-
 def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, input_bound=None, note: str = "") -> Certificate:
     ts, T = _check_model(ts, sampling_period)
-    mu = _check_input_bound(ts, input_bound)
+    mu = check_input_bound(ts, input_bound, "sampling_period")
     K = check_gains(ts, K)  # one gain per rule (a premise's gain repeated at its parameter vertices)
     alpha = _rate(ts, decay_rate)
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
@@ -230,7 +219,7 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, input_bound=N
     bound = None
     if roa and mu is not None:  # |u(t)| = |K_p x(t_k)| and x(t_k)^T P x(t_k) <= V(t_k) <= V(0) = x0^T P x0
         roa, bound, said = input_bounded_region(roa, P, gains, mu, ts.state_names)
-        notes = list(notes) + [said + " (u = -K_p x(t_k), and x(t_k)^T P x(t_k) <= V(t_k) <= V(0))"]
+        notes = list(notes) + [said + " (u(t) is a convex combination of -K_p x(t_k), and x(t_k)^T P x(t_k) <= V(t_k) <= V(0))"]
     rate = "decreases" if alpha == 0 else f"decays at rate 2 x {alpha:g} (x^T P x <= e^(-2 alpha t) x0^T P x0)"
     notes = [f"V = x^T P x + T int int x'^T R x' + (T - tau) int x'^T U x' {rate} along the sampled loop for every sampling sequence with "
              f"gaps <= {T:g} s ({REFERENCE})"] + list(notes)
@@ -322,6 +311,7 @@ def synthesize_sampled(ts, *, sampling_period: float, decay_rate: float | None =
     True
     """
     ts, T = _check_model(ts, sampling_period)
+    check_input_bound(ts, input_bound, "sampling_period")  # before any solve
     alpha = _rate(ts, decay_rate)
     setup = setup_for(ts, None, "wtg1996", 1)
     _, diagnosis = necessary_conditions(ts, None, True)
