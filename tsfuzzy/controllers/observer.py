@@ -118,6 +118,10 @@ class ObserverPDC(StateFeedback):
     def _weights(self, x_hat, y):
         if self.ts.n_rules == 1:
             return np.ones(x_hat.shape[:-1] + (1,))
+        if self._nu.shape[1] == 1 or self._mu.shape[1] == 1:  # every rule measured, or every rule estimated:
+            point = (x_hat + np.einsum("np,...p->...n", self._Cpinv, y - np.einsum("pn,...n->...p", self.C, x_hat))
+                     if self._nu.shape[1] == 1 else np.clip(x_hat, self._lo, self._hi))
+            return self.ts.memberships(point)  # one evaluation: mu nu is h at that point
         tilde = x_hat + np.einsum("np,...p->...n", self._Cpinv, y - np.einsum("pn,...n->...p", self.C, x_hat))
         mu = np.einsum("...i,im->...m", self.ts.memberships(tilde), self._mu)
         nu = np.einsum("...i,ie->...e", self.ts.memberships(np.clip(x_hat, self._lo, self._hi)), self._nu)

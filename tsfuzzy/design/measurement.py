@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..controllers.observer import ObserverPDC
+from .toolbox_keys import refuse_beside
 
 __all__ = ["MeasurementSpec", "parse_measurement", "check_measurement", "observer_law", "MEASUREMENT_KEYS"]
 
@@ -63,12 +64,6 @@ def check_measurement(spec: Any, tables: dict) -> None:
     if spec.gains.method != "synthesis":
         raise tables["measurement"]._err("outputs", f"applies to gains.method = 'synthesis' only (an observer-based "
                                                     f"synthesis), not to {spec.gains.method!r}")
-    for key in _NOT_WITH_OBSERVER:
-        if g.given(key):
-            raise g._err(key, "does not apply with [measurement]: the observer-based LMIs are not combined with "
-                              "other requirements yet")
-    if spec.gains.decay_rate == "max":
-        raise g._err("decay_rate", "= \"max\" is not available with [measurement]: give a rate >= 0")
     if m.given("dt"):
         raise m._err("dt", "does not apply with [measurement]: the observer-based law is continuous-time")
     if spec.model.type == "friction-bounds":
@@ -77,10 +72,8 @@ def check_measurement(spec: Any, tables: dict) -> None:
     if spec.uncertainty is not None:
         raise tables["measurement"]._err("outputs", "does not apply with an [uncertainty] table yet (the observer "
                                                     "would need the unknown parameters)")
-    for key in ("output", "lyapunov"):
-        if c.given(key):
-            raise c._err(key, "does not apply with [measurement] (the observer-based certificate states the "
-                              "joint loop's decay only)")
+    refuse_beside(spec, g, c, "[measurement]", _NOT_WITH_OBSERVER, "the observer-based LMIs",
+                  "the observer-based certificate states the joint loop's decay and an input bound only")
 
 
 def observer_law(cert: Any, ts: Any) -> ObserverPDC:

@@ -140,17 +140,23 @@ def _check_sampled(spec: Any, m: Any, g: Any, c: Any, v: Any) -> None:
         raise g._err("sampling_period", "does not apply with an [uncertainty] table yet (the box's design and "
                                         "validation are of the continuous law); certify the sampled law from Python "
                                         "with tsf.certify(ts, gains, sampling_period=T) on the uncertain model")
-    for key in _NOT_WITH_SAMPLED:
+    refuse_beside(spec, g, c, "gains.sampling_period", _NOT_WITH_SAMPLED, "the sampled-data LMIs",
+                  "the sampled-data certificate states stability and a decay rate only")
+    _one_period_at_least(spec, v, T, "gains.sampling_period")
+
+
+def refuse_beside(spec: Any, g: Any, c: Any, trigger: str, gains_keys, lmis: str, states: str) -> None:
+    """Refuse the keys a family's design (selected by ``trigger``) does not combine with its LMIs: those of
+    ``gains_keys`` in [gains], decay_rate = "max", and [certificate] output and lyapunov (``states``: what
+    its certificate states instead)."""
+    for key in gains_keys:
         if g.given(key):
-            raise g._err(key, "does not apply with gains.sampling_period: the sampled-data LMIs are not combined "
-                              "with other requirements")
+            raise g._err(key, f"does not apply with {trigger}: {lmis} are not combined with other requirements yet")
     if spec.gains.decay_rate == "max":
-        raise g._err("decay_rate", "= \"max\" is not available with gains.sampling_period: give a rate >= 0")
+        raise g._err("decay_rate", f"= \"max\" is not available with {trigger}: give a rate >= 0")
     for key in ("output", "lyapunov"):
         if c.given(key):
-            raise c._err(key, "does not apply with gains.sampling_period (the sampled-data certificate states "
-                              "stability and a decay rate only)")
-    _one_period_at_least(spec, v, T, "gains.sampling_period")
+            raise c._err(key, f"does not apply with {trigger} ({states})")
 
 
 def parse_hinf(g: Any) -> tuple | None:

@@ -22,7 +22,7 @@ from ...lmi.relaxations import RELAXATIONS
 from ...lmi.solvers import check_solver
 from ...ts.model import TSModel
 
-__all__ = ["Arguments", "check_arguments", "check_model", "BACKENDS"]
+__all__ = ["Arguments", "check_arguments", "check_model", "fixed_decay_rate", "BACKENDS"]
 
 BACKENDS = ("auto", "direct", "cvxpy")
 
@@ -153,3 +153,11 @@ def check_explain(explain) -> bool:
     if not isinstance(explain, (bool, np.bool_)):
         raise ParameterError(f"explain must be True or False, got {explain!r}")
     return bool(explain)
+
+
+def fixed_decay_rate(ts, decay_rate, trigger: str, instead: str = "") -> float:
+    """alpha >= 0 (0 for None) for a family whose LMIs take a given rate only: "max" is refused, naming
+    ``trigger`` (and ``instead``, what to use), every other value goes through :func:`check_arguments`."""
+    if isinstance(decay_rate, str) and decay_rate == "max":
+        raise ParameterError(f'decay_rate="max" has no form with {trigger}: give a rate >= 0' + instead)
+    return float(check_arguments(ts, synthesis=False, decay_rate=decay_rate).decay_rate or 0.0)

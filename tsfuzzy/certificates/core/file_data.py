@@ -22,7 +22,7 @@ from .certificate import Certificate
 from .common import start_level
 
 __all__ = ["RecheckRow", "FileRecheck", "FileData", "agreement_row", "finish", "bad", "shaped", "matrix",
-           "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "input_bound_rows", "rate_of",
+           "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "input_bound_rows", "region_input_bound_rows", "rate_of",
            "ellipsoid_bound_row", "region_level_row", "extent_rows", "region_rows", "with_region_rows", "scaling_of",
            "BOUND_SLACK", "CLAIM_SLACK"]
 
@@ -275,6 +275,17 @@ def input_bound_rows(cert: Certificate, K: np.ndarray, Pinv: np.ndarray, level: 
             agreement_row("input bound: achieved max |u| on the ellipsoid", bound["achieved"], achieved)]
 
 
+def region_input_bound_rows(cert: Certificate, data: "FileData", var: str = "x") -> list:
+    """:func:`input_bound_rows` of a family whose input bound holds on its region of attraction
+    ``var^T P var <= level`` (none stated: no rows; a bound without a region: the file is refused)."""
+    if cert.input_bound is None:
+        return []
+    roa = cert.region_of_attraction
+    if not roa:
+        raise bad("input_bound", f"a {cert.family} input bound holds on the region of attraction; none is stated")
+    return input_bound_rows(cert, data.K, np.linalg.inv(data.P), float(roa["level"]), f"{var}^T P {var}")
+
+
 def rate_of(cert: Certificate) -> float:
     if cert.kind == "invariant-ellipsoid":
         if cert.bounds is None:
@@ -282,8 +293,9 @@ def rate_of(cert: Certificate) -> float:
         alpha = float(cert.bounds["alpha"])
     else:
         alpha = 0.0 if cert.decay_rate is None else float(cert.decay_rate)
-    if not alpha >= 0:
-        raise bad("decay_rate" if cert.kind == "quadratic-stability" else "bounds/alpha", f"{alpha} must be >= 0")
+    if not (np.isfinite(alpha) and alpha >= 0):
+        raise bad("bounds/alpha" if cert.kind == "invariant-ellipsoid" else "decay_rate",
+                  f"{alpha} must be a number >= 0")
     return alpha
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.certificate import Certificate
-from ...core.file_data import RecheckRow, bad, input_bound_rows, matrix
+from ...core.file_data import RecheckRow, bad, matrix, rate_of, region_input_bound_rows
 from ....exceptions import ParameterError
 from .joint import Premises, error_names, joint_loop
 from .measured import describe_outputs
@@ -70,18 +70,12 @@ def observer_file_rows(cert: Certificate, data) -> list:
             and np.array_equal(loop.B, data.B) and data.K.shape == loop.K.shape and np.array_equal(loop.K, data.K))
     out = out_rows + [RecheckRow.check("the evidence's rules and gains are the joint loop of the recorded plant, C, "
                                        "K and L", same)]
-    alpha = 0.0 if cert.decay_rate is None else float(cert.decay_rate)
-    if not (np.isfinite(alpha) and alpha >= 0):
-        raise bad("decay_rate", f"{alpha!r} must be a number >= 0")
+    alpha = rate_of(cert)
     if not same:
         return out
     _, _, rows = recheck(loop, data.P, cert.tolerance, alpha)
     out += [RecheckRow(str(label), m_, cert.tolerance) for label, m_ in rows]
-    if cert.input_bound is not None:
-        roa = cert.region_of_attraction
-        if not roa:
-            raise bad("input_bound", "an observer-based input bound holds on the region of attraction; none is stated")
-        out += input_bound_rows(cert, data.K, np.linalg.inv(data.P), float(roa["level"]), "z^T P z")
+    out += region_input_bound_rows(cert, data, "z")
     scope = cert.scope or ""
     outputs = describe_outputs(C, list(cert.state_names)[:n])  # the outputs C measures, never the record's text
     out.append(RecheckRow.check(f"the stated outputs are those C measures: y = {outputs}",

@@ -22,7 +22,7 @@ from ....exceptions import ParameterError
 from ....lmi.direct import sym
 from ....lmi.scaling import identity
 from ....lmi.solvers import solve
-from ...core.arguments import check_arguments, check_model
+from ...core.arguments import check_arguments, check_model, fixed_decay_rate
 from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, model_info, refusal_certificate,
@@ -113,24 +113,13 @@ def _prepare(ts, measured, premises):
     return ts, C, outputs, prem, note
 
 
-def _rate(decay_rate) -> float:
-    if isinstance(decay_rate, str):
-        raise ParameterError(f"decay_rate={decay_rate!r} has no form with measured=: give a rate >= 0")
-    if decay_rate is None:
-        return 0.0
-    rate = float(decay_rate)
-    if not (np.isfinite(rate) and rate >= 0):
-        raise ParameterError(f"decay_rate must be a number >= 0, got {decay_rate!r}")
-    return rate
-
-
 def _per_rule(ts, K):
     return K if K.shape[0] == ts.n_rules else np.repeat(K, ts.n_rules, axis=0)
 
 
 def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, input_bound=None,
          extra: str = "") -> Certificate:
-    alpha = _rate(decay_rate)
+    alpha = fixed_decay_rate(ts, decay_rate, "measured=")
     input_bound = check_input_bound(ts, input_bound, "measured=")
     args = check_arguments(ts, synthesis=False, tolerance=tolerance, solver=solver)
     setup = setup_for(ts, K, "wtg1996", 1)
@@ -377,7 +366,7 @@ def synthesize_observer(ts, *, measured, premises: str | None = None, decay_rate
     (True, (1, 2, 1))
     """
     ts, C, outputs, prem, note = _prepare(ts, measured, premises)
-    alpha = _rate(decay_rate)
+    alpha = fixed_decay_rate(ts, decay_rate, "measured=")
     check_input_bound(ts, input_bound, "measured=")  # before any solve
     args = check_arguments(ts, synthesis=True, tolerance=tolerance, solver=solver)
     K = _feedback_gains(ts, alpha, args.solver)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.certificate import Certificate
-from ...core.file_data import RecheckRow, bad, input_bound_rows, matrix
+from ...core.file_data import RecheckRow, bad, matrix, rate_of, region_input_bound_rows
 from .sampled import SAMPLED_MARK, recheck, scope_clause
 
 __all__ = ["sampled_file_rows"]
@@ -37,16 +37,10 @@ def sampled_file_rows(cert: Certificate, data) -> list:
     def gain_index(j: int) -> int:
         return j if per_rule else 0
 
-    alpha = 0.0 if cert.decay_rate is None else float(cert.decay_rate)
-    if not (np.isfinite(alpha) and alpha >= 0):
-        raise bad("decay_rate", f"{alpha!r} must be a number >= 0")
+    alpha = rate_of(cert)
     _, _, rows = recheck(data.A, data.B, K, gain_index, data.P, P2, P3, R, S, U, N, T, cert.tolerance, alpha)
     out = [RecheckRow(str(label), m, cert.tolerance) for label, m in rows]
-    if cert.input_bound is not None:
-        roa = cert.region_of_attraction
-        if not roa:
-            raise bad("input_bound", "a sampled-data input bound holds on the region of attraction; none is stated")
-        out += input_bound_rows(cert, data.K, np.linalg.inv(data.P), float(roa["level"]), "x^T P x")
+    out += region_input_bound_rows(cert, data)
     scope = cert.scope or ""
     out.append(RecheckRow.check(f"the scope states the period the conditions used (T = {T:g} s), once, at its end",
                                 scope.endswith("; " + scope_clause(T)) and scope.count(SAMPLED_MARK) == 1))

@@ -24,7 +24,7 @@ from ....exceptions import ParameterError
 from ....lmi.direct import sym
 from ....lmi.scaling import identity
 from ....lmi.solvers import solve
-from ...core.arguments import check_arguments, check_model
+from ...core.arguments import check_arguments, check_model, fixed_decay_rate
 from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
@@ -167,10 +167,8 @@ def _check_model(ts, sampling_period) -> tuple:
 
 def _rate(ts, decay_rate) -> float:
     """alpha >= 0 (0 for None); "max" has no form here."""
-    if isinstance(decay_rate, str) and decay_rate == "max":
-        raise ParameterError('decay_rate="max" has no form with sampling_period: give a rate >= 0 (or find the '
-                             "longest period for a rate with tsf.max_sampling_period)")
-    return float(check_arguments(ts, synthesis=False, decay_rate=decay_rate).decay_rate or 0.0)
+    return fixed_decay_rate(ts, decay_rate, "sampling_period",
+                            " (or find the longest period for a rate with tsf.max_sampling_period)")
 
 
 def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, input_bound=None, note: str = "") -> Certificate:
