@@ -43,7 +43,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             gain_bound: float | None = None, shape: ArrayLike | None = None, explain: bool = True,
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
-            membership_rate: float | ArrayLike | str | None = None,
+            membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
             norm_bounded: tuple | None = None, sampling_period: float | None = None,
             measured: ArrayLike | None = None, observer_gains: ArrayLike | None = None,
             premises: str | None = None) -> Certificate:
@@ -113,6 +113,12 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         assuming |dh_k/dt| <= phi_k on its level set (sampled, not proved;
         :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). Default "quadratic".
+        ``lyapunov_degree=g`` with it: P(h) a homogeneous polynomial of
+        degree g in the memberships, the rate term checked exactly at the
+        vertices of {|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}, and
+        ``relaxation="polya"``, ``degree=d`` its Pólya degree
+        (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial`;
+        analysis only).
         ``lyapunov="parameter-dependent"`` on a model with ``uncertainty``:
         V = x^T (sum_k alpha_k P_k) x for every *constant* parameter of the
         box, ``degree`` its Pólya degree in alpha, ``decay_rate`` as above
@@ -172,7 +178,7 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                backend: str = "auto", saturation: ArrayLike | None = None, gain_bound: float | None = None,
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
-               membership_rate: float | ArrayLike | str | None = None,
+               membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
                norm_bounded: tuple | None = None, sampling_period: float | None = None,
                measured: ArrayLike | None = None, premises: str | None = None,
                observer_gains: ArrayLike | None = None) -> Design:
@@ -266,6 +272,9 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").
+    lyapunov_degree : None
+        Refused for synthesis (the polynomial P(h) conditions are analysis
+        only): synthesize with the default conditions, then :func:`certify`.
 
     Returns
     -------

@@ -49,8 +49,9 @@ class FuzzyClaim:
     ----------
     ts : TSModel
         The model certified (its memberships and rules, on the certificate's coordinates).
-    P_k : ndarray
-        (r, n, n), one per rule.
+    P_k : FuzzyMatrix
+        P(h): the P_k, one per rule, or a polynomial P(h) and its hull
+        (:class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix`).
     phi : ndarray
         (r,): the assumed bounds on |dh_k/dt|.
     level : float
@@ -61,7 +62,7 @@ class FuzzyClaim:
     """
 
     ts: Any
-    P_k: np.ndarray
+    P_k: Any
     phi: np.ndarray
     level: float
     gains: np.ndarray | None = None
@@ -88,7 +89,7 @@ def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
     if not isinstance(fl, FuzzyLyapunov):
         raise TypeError(f"fuzzy_claim needs a fuzzy-Lyapunov certificate with its result, got family {cert.family!r}")
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)
-    fc = FuzzyClaim(ts, fl.P_k, fl.membership_rate, fl.level, None if K is None else (K[None] if K.ndim == 2 else K))
+    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level, None if K is None else (K[None] if K.ndim == 2 else K))
     phi = ", ".join(f"{p:.4g}" for p in fc.phi)
     text = (f"V(x) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts in the ellipsoid "
             f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's assumption "

@@ -106,7 +106,15 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "P_k": _MATRICES, "R": _MATRIX, "M": _MATRIX, "N": _MATRIX, "membership_rate": _VECTOR, "level": _NUMBER,
             "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
             "mu": _NUM_OR_NULL, "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"},
-            "reference": {"type": "string"}})}, "fuzzy Lyapunov function, assuming |dh_k/dt| <= membership_rate_k")]}),
+            "reference": {"type": "string"}})}, "fuzzy Lyapunov function, assuming |dh_k/dt| <= membership_rate_k"),
+        _strict({"fuzzy_lyapunov": _strict({  # V = x^T P(h) x, P(h) polynomial in h (fuzzy_lyapunov/polynomial.py)
+            "P_k": _MATRICES, "exponents": {"type": "array", "items": _INTEGERS}, "hull": _MATRICES,
+            "lyapunov_degree": {"type": "integer", "minimum": 1}, "polya_degree": {"type": "integer", "minimum": 0},
+            "rate_term": {"enum": ["vertices"]}, "membership_rate": _VECTOR, "level": _NUMBER,
+            "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
+            "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+                "fuzzy Lyapunov function with P(h) = sum_alpha h^alpha P_k (P_k one per row of exponents), "
+                "assuming |dh_k/dt| <= membership_rate_k")]}),
     "input_bound": _nullable(_strict(_REQUESTED, "max |u| on the ellipsoid, a promise of the linear gain")),
     "output_bound": _nullable(_strict(dict(_REQUESTED, output={"type": "string"}), "max |c x| from x0")),
     "scaling": _nullable(_strict({"state": _VECTOR, "input": _VECTOR, "method": {"type": "string"}})),

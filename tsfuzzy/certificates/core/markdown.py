@@ -19,6 +19,13 @@ from .results import FuzzyLyapunov, L2Gain, result_of
 __all__ = ["certificate_markdown", "certificate_html", "input_names_of", "recorded_units", "claim_sentence", "abs_tex"]
 
 
+
+def _fuzzy_v(fl) -> str:
+    """V(x) of a fuzzy-Lyapunov result, written out (linear in h, or a polynomial of its degree)."""
+    if fl.exponents is None:
+        return "x^T (sum_k h_k P_k) x"
+    return f"x^T (sum_k h^alpha_k P_k) x (degree {int(fl.exponents[0].sum())} in h)"
+
 def input_names_of(cert: Any, input_names: Sequence[str] | None = None) -> tuple[str, ...]:
     """The input names: given, the certificate's own (its evidence records them), else u or u1..um."""
     names = input_names or getattr(getattr(cert, "evidence", None), "input_names", None)
@@ -77,8 +84,8 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
         roa = cert.region_of_attraction or {}
         return (f"**Claim:** conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
                 f"{fl.sample_points} points, not proved), with phi = {fl.membership_rate.tolist()}: every "
-                f"trajectory that starts in x^T P x <= {fmt_down(fl.level)} stays in Omega_c = {{x^T (sum_k h_k "
-                f"P_k) x <= {fmt_down(fl.level)}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
+                f"trajectory that starts in x^T P x <= {fmt_down(fl.level)} stays in Omega_c = {{{_fuzzy_v(fl)} <= "
+                f"{fmt_down(fl.level)}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
     roa = cert.region_of_attraction
     level = cert.saturation["level"] if cert.saturation else (roa["level"] if roa else None)
     decay = (f", with $\\dot V \\le -2\\alpha V$, $\\alpha = {fmt_down(cert.decay_rate)}$ 1/s" if cert.decay_rate
@@ -183,7 +190,9 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
     fuzzy = own if isinstance(own, FuzzyLyapunov) else None
     if fuzzy is not None:  # V = x^T (sum_k h_k P_k) x: the P_k are the Lyapunov matrices, P only bounds them
         for k, Pk in enumerate(fuzzy.P_k):
-            L += [f"{h}# Lyapunov matrix P_{k + 1} of rule {k + 1} (V(x) = x^T (sum_k h_k(x) P_k) x)", "",
+            what = (f"of rule {k + 1} (V(x) = x^T (sum_k h_k(x) P_k) x)" if fuzzy.exponents is None else
+                    f"of the monomial h^{tuple(int(e) for e in fuzzy.exponents[k])} (V(x) = {_fuzzy_v(fuzzy)})")
+            L += [f"{h}# Lyapunov matrix P_{k + 1} {what}", "",
                   rows_text, ""] + matrix_table(np.asarray(Pk, dtype=float), heads, heads, corner=f"P_{k + 1}") + [""]
     if cert.P is not None:
         title = (f"{h}# Inner-ellipsoid matrix P_hi (P_hi >= every P_k, so V(x) <= x^T P_hi x; not a Lyapunov "

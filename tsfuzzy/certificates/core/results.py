@@ -91,14 +91,28 @@ class FuzzyLyapunov:
     phi_max: float | None
     meaning: str
     reference: str
+    exponents: np.ndarray | None = None
+    hull: np.ndarray | None = None
 
     @classmethod
     def of(cls, bounds: dict) -> "FuzzyLyapunov":
         f = bounds["fuzzy_lyapunov"]
+        polynomial = f.get("exponents") is not None
         return cls(np.asarray(f["P_k"], dtype=float), np.asarray(f["membership_rate"], dtype=float),
                    float(f["level"]), float(f["region_level"]), np.asarray(f["sampled_max_rate"], dtype=float),
                    int(f["sample_points"]), None if f.get("phi_max") is None else float(f["phi_max"]),
-                   str(f["meaning"]), str(f["reference"]))
+                   str(f["meaning"]), str(f["reference"]),
+                   np.asarray(f["exponents"], dtype=int) if polynomial else None,
+                   np.asarray(f["hull"], dtype=float) if polynomial else None)
+
+    @property
+    def lyapunov_matrix(self):
+        """P(h) as a :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix`."""
+        from ...lmi.simplex_polynomial import FuzzyMatrix
+
+        if self.exponents is None:
+            return FuzzyMatrix.linear(self.P_k)
+        return FuzzyMatrix(self.P_k, self.exponents, self.hull)
 
 
 _RECORDS: dict[str, Any] = {"hinf": L2Gain, "cost": GuaranteedCost, "discrete": SampledDecay,

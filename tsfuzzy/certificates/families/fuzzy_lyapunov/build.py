@@ -274,7 +274,8 @@ def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
     return out
 
 
-def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4, steps: int = 12) -> dict:
+def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4, steps: int = 12,
+             search_at=None) -> dict:
     """The largest uniform phi that certifies, by bisection on log phi (feasibility is monotone: a smaller
     phi gives a smaller P_phi, since P_k + R >= 0). The result of the largest certified phi, with
     ``phi_max`` (certified) and ``phi_fail`` (the smallest phi tried that failed, or None)."""
@@ -282,7 +283,7 @@ def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4,
     seconds = [0.0]
 
     def run(p: float) -> dict:
-        res = search(prob, np.full(r, p), tolerance)
+        res = search_at(prob, np.full(r, p), tolerance)
         seconds[0] += res["seconds"]
         return res
 

@@ -13,7 +13,7 @@ from .fuzzy_lyapunov import REFERENCE, certify_fuzzy, synthesize_fuzzy
 
 __all__ = ["FAMILY"]
 
-_OPTIONS = ("membership_rate", "solver", "tolerance", "scale")
+_OPTIONS = ("membership_rate", "solver", "tolerance", "scale", "lyapunov_degree", "relaxation", "degree")
 
 
 def _options(req: Request) -> dict:
@@ -37,10 +37,11 @@ def _synthesize(req: Request):
 
 FAMILY = Family(
     name="fuzzy-lyapunov", trigger="lyapunov='fuzzy'",
-    takes=dict({k: None for k in _OPTIONS + ("lyapunov",)}, relaxation=("wtg1996",), degree=(1,),
+    takes=dict({k: None for k in _OPTIONS + ("lyapunov",)}, relaxation=("wtg1996", "polya"), degree=None,
                backend=("auto", "cvxpy"), explain=(True, False)),
-    why_not="it certifies stability with the triple-sum conditions, solved through cvxpy; no other relaxation, "
-            "decay rate, saturation, input or output bound, cost or L2 gain",
+    why_not="it certifies stability with the triple-sum conditions (or, with lyapunov_degree, the polynomial "
+            "P(h) conditions and their Pólya degree); no other relaxation, decay rate, saturation, input or "
+            "output bound, cost or L2 gain",
     applies=lambda req: req.get("lyapunov", "quadratic") != "quadratic" or req.get("membership_rate") is not None,
     certify=_certify, synthesize=_synthesize,
     unchecked="its LMIs hold only where |dh_k/dt| <= phi_k, a bound tsfuzzy sampled on the memberships, which a "

@@ -96,6 +96,8 @@ from ...core.caveats import caveats
 from ...core.certificate import CONDITIONAL, Certificate
 from .build import max_rate, search
 from .lmis import FuzzySolution, check_fuzzy_model, check_membership_rate, fuzzy_blocks, recheck_fuzzy
+from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
+from .polynomial import PolynomialForm, PolynomialSolution, rate_vertices, search_polynomial
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
            "fuzzy_certificate", "certify_fuzzy", "synthesize_fuzzy", "REFERENCE", "KIND"]
@@ -107,6 +109,8 @@ REFERENCE = ("fuzzy Lyapunov function V = x^T (sum_k h_k P_k) x with |dh_k/dt| <
              "coefficients (each multiset's sum over orderings < 0; Polya degree 0, Sala & Arino 2007)")
 #: the name of the conditions in ``Certificate.relaxation`` (not one of the quadratic relaxations' registry)
 RELAXATION = "fuzzy-triple-sum"
+#: the same for the polynomial P(h) with the rate term at its vertices (``lyapunov_degree=g``)
+POLYNOMIAL_RELAXATION = "fuzzy-polynomial"
 
 
 KIND = "fuzzy-lyapunov"
@@ -129,7 +133,7 @@ def _not_certified(base: dict, res: dict, K, why: tuple, P=None, rows=()) -> Cer
                        **base)
 
 
-def _region_claims(ts, sol: FuzzySolution) -> dict:
+def _region_claims(ts, sol) -> dict:
     """The level c, the sampled rates on Omega_c, and the inner ellipsoid P_hi (see the module notes)."""
     from .region import inner_matrix, rate_level, region_level
 
@@ -139,7 +143,7 @@ def _region_claims(ts, sol: FuzzySolution) -> dict:
     return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin)
 
 
-def _rate_failure(ts, sol: FuzzySolution, lv: dict) -> str:
+def _rate_failure(ts, sol, lv: dict) -> str:
     from .region import sample_warnings
 
     k, x = lv["worst_rule"], lv["worst_point"]
@@ -151,25 +155,47 @@ def _rate_failure(ts, sol: FuzzySolution, lv: dict) -> str:
             + "".join("; " + w for w in sample_warnings(lv)))
 
 
-def _certified(ts, base: dict, res: dict, sol: FuzzySolution, rg: dict, rate_max) -> Certificate:
+def _record(sol) -> tuple[dict, str, str, str]:
+    """The form's own fields of ``bounds["fuzzy_lyapunov"]``, the V written out, a note on the form, and the
+    name of the matrices whose ellipsoids cover Omega_c."""
+    if isinstance(sol, PolynomialSolution):
+        fm = sol.P
+        return ({"P_k": fm.coefficients.tolist(), "exponents": fm.exponents.tolist(), "hull": fm.hull.tolist(),
+                 "lyapunov_degree": sol.form.degree, "polya_degree": sol.form.polya, "rate_term": "vertices"},
+                "x^T P(h(x)) x (P(h) = sum_alpha h^alpha P_alpha, degree "
+                f"{sol.form.degree} in h)",
+                f"conditions: {sol.form.label} ({len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, "
+                "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)",
+                "P_k the hull matrices of P(h), so that P(h) lies in their convex hull")
+    note = "conditions: Tanaka, Hori & Wang 2003 with the slack R and Finsler multipliers M, N (Mozelli et al. 2009)"
+    if sol.mu is not None:
+        note += f"; synthesis: M = -Y^-T, N = mu M with mu = {sol.mu:.3g} (line search)"
+    return ({"P_k": sol.P.tolist(), "R": sol.R.tolist(), "M": np.asarray(sol.M).tolist(),
+             "N": np.asarray(sol.N).tolist(), "mu": sol.mu},
+            "x^T (sum_k h_k(x) P_k) x", note, "")
+
+
+def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificate:
     from .region import sample_warnings
 
     c, P_hi = rg["level"], rg["P_hi"]
+    own, V, form_note, hull_note = _record(sol)
     Pinv = np.linalg.inv(P_hi)
     roa = {"level": float(c), "extents": {s: float(np.sqrt(c * Pinv[k, k])) for k, s in enumerate(ts.state_names)}}
     rates = _fmt(rg["max_rates"])
-    assumption = (f"assumes |dh_k/dt| <= phi_k = {_fmt(sol.phi)} on Omega_c = {{x : x^T (sum_k h_k(x) P_k) x <= "
+    assumption = (f"assumes |dh_k/dt| <= phi_k = {_fmt(sol.phi)} on Omega_c = {{x : {V} <= "
                   f"{c:.4g}}} and memberships continuous and piecewise C1 there; sampled max |dh_k/dt| = {rates} "
                   f"over {rg['points']} points of Omega_c (on jittered rays from 0 and its boundary; the largest of "
                   "finite differences and secants of the sample spacing, times the TS closed loop): a sample, "
                   "not a proof")
     notes = [f"conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at {rg['points']} points, "
-             f"not proved), V(x) = x^T (sum_k h_k(x) P_k) x decreases along every trajectory of the TS closed loop "
+             f"not proved), V(x) = {V} decreases along every trajectory of the TS closed loop "
              f"in Omega_c (c = {c:.4g}), and Omega_c lies in the model's region (each ellipsoid x^T P_k x <= c "
-             f"does); so every trajectory that starts in the ellipsoid x^T P x <= {c:.4g} (P = P_hi >= every P_k, "
+             f"does{'; ' + hull_note if hull_note else ''}); so every trajectory that starts in the ellipsoid "
+             f"x^T P x <= {c:.4g} (P = P_hi >= every P_k, "
              "the region of attraction reported) stays in Omega_c and tends to 0",
              f"this is a non-quadratic (fuzzy) Lyapunov certificate: it holds under the assumption on the "
-             f"membership rates, which tsfuzzy checked on a sample only ({assumption})"]
+             f"membership rates, which tsfuzzy checked on a sample only ({assumption})", form_note]
     notes += sample_warnings(rg)
     if rg["shrunk"]:
         notes.append(f"the level was shrunk from {rg['c_region']:.4g} (the largest that fits the region) to "
@@ -180,18 +206,15 @@ def _certified(ts, base: dict, res: dict, sol: FuzzySolution, rg: dict, rate_max
                      + (" (the top of the range searched, 1e4)" if rate_max[1] is None else
                         f" (phi = {rate_max[1]:.4g} did not certify; bisection on log phi to 1%)")
                      + "; feasibility is monotone in phi, so every smaller phi certifies these LMIs too")
-    if sol.mu is not None:
-        notes.append(f"synthesis: Finsler multipliers M = -Y^-T, N = mu M with mu = {sol.mu:.3g} (line search)")
     if ts.origin is not None and ts.origin.note:
         notes.append(ts.origin.note)
     base = dict(base, scope=base["scope"] + "; " + assumption, scaling=res["found"]["scaling"].to_dict())
-    fl = {"P_k": sol.P.tolist(), "R": sol.R.tolist(), "M": np.asarray(sol.M).tolist(),
-          "N": np.asarray(sol.N).tolist(), "membership_rate": sol.phi.tolist(), "level": float(c),
-          "region_level": float(rg["c_region"]), "sampled_max_rate": np.asarray(rg["max_rates"]).tolist(),
-          "sample_points": int(rg["points"]), "mu": sol.mu, "phi_max": None if rate_max is None else rate_max[0],
-          "meaning": "V = x^T (sum_k h_k P_k) x decreases on {V <= level} assuming |dh_k/dt| <= membership_rate_k "
-                     "there (sampled, not proved); {x^T P x <= level} is inside it",
-          "reference": REFERENCE}
+    fl = dict(own, membership_rate=sol.phi.tolist(), level=float(c), region_level=float(rg["c_region"]),
+              sampled_max_rate=np.asarray(rg["max_rates"]).tolist(), sample_points=int(rg["points"]),
+              phi_max=None if rate_max is None else rate_max[0],
+              meaning=f"V = {V} decreases on {{V <= level}} assuming |dh_k/dt| <= membership_rate_k there "
+                      "(sampled, not proved); {x^T P x <= level} is inside it",
+              reference=base["relaxation_reference"])
     cert = Certificate(verified=True, status=CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
@@ -200,8 +223,33 @@ def _certified(ts, base: dict, res: dict, sol: FuzzySolution, rg: dict, rate_max
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
+def _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis: bool):
+    """The :class:`PolynomialForm` asked for, or None for the published conditions (lyapunov_degree=None)."""
+    from ....exceptions import ParameterError
+
+    rel = relaxation.lower() if isinstance(relaxation, str) else relaxation
+    if lyapunov_degree is None:
+        if rel == "polya":
+            raise ParameterError("relaxation='polya' with lyapunov='fuzzy' is the Pólya degree of the polynomial "
+                                 "conditions: give lyapunov_degree=g too (g = 1: P(h) = sum_k h_k P_k)")
+        return None
+    if synthesis:
+        raise ParameterError(
+            f"lyapunov_degree={lyapunov_degree!r} is implemented for analysis (certify with the gains given); "
+            "synthesis of gains with a polynomial P(h) is not: synthesize with lyapunov='fuzzy' and the default "
+            "conditions (lyapunov_degree=None), then certify those gains with lyapunov_degree=g")
+    if rel not in ("wtg1996", "polya"):
+        raise ParameterError(f"with lyapunov='fuzzy' the relaxation is 'wtg1996' (the default: Pólya degree 0) or "
+                             f"'polya' with degree=d; got {relaxation!r}")
+    if rel != "polya" and degree != 1:
+        raise ParameterError(f"degree={degree!r} applies to relaxation='polya' only (the Pólya degree d); "
+                             "leave it at 1, or set relaxation='polya'")
+    return PolynomialForm(lyapunov_degree, degree if rel == "polya" else 0)
+
+
 def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
-                      scale: bool = True):
+                      scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
+                      degree: int = 1):
     """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or None)."""
     from ...core.arguments import check_arguments
     from ...core.common import base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
@@ -209,32 +257,36 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     synthesis = gains is None
     ts = check_fuzzy_model(ts)
     phi = check_membership_rate(ts, membership_rate)
+    form = _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
     K = None if synthesis else check_gains(ts, gains)
     setup = setup_for(ts, K, "wtg1996", 1)
     reasons, diagnosis = necessary_conditions(ts, K, synthesis)
     base = dict(base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="fuzzy-lyapunov"), kind=KIND,
-                relaxation=RELAXATION,
-                relaxation_reference=REFERENCE)
+                relaxation=RELAXATION if form is None else POLYNOMIAL_RELAXATION,
+                relaxation_reference=REFERENCE if form is None else POLYNOMIAL_REFERENCE,
+                degree=1 if form is None else form.polya)
     if reasons:
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
     prob = _problem(ts, K, setup, args)
+    search_at = (lambda p, rates, tol: search(p, rates, tol)) if form is None else \
+        (lambda p, rates, tol: search_polynomial(p, rates, tol, form))
     rate_max = None
     if isinstance(phi, str):
-        res = max_rate(prob, args.tolerance)
+        res = max_rate(prob, args.tolerance, search_at=search_at)
         rate_max = None if res["phi_max"] is None else (res["phi_max"], res["phi_fail"])
     else:
-        res = search(prob, phi, args.tolerance)
+        res = search_at(prob, phi, args.tolerance)
     found = res["found"]
     if found is None:
         why = res["why"]
         if isinstance(phi, str):
             why = f'membership_rate="max": no phi in [1e-4, 1e4] certifies; at phi = {res["phi_fail"]:g}: {why}'
         last = res.get("last")
-        return _not_certified(base, res, K, (why,), rows=res.get("rows", ()),
-                              P=None if last is None else last.P[0]), None
+        P_last = None if last is None else (last.P.hull[0] if form is not None else last.P[0])
+        return _not_certified(base, res, K, (why,), rows=res.get("rows", ()), P=P_last), None
     sol = found["solution"]
     rg = _region_claims(ts, sol)
     if not rg["ok"] or not rg["hi_margin"] > 0:
@@ -246,7 +298,8 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
 
 
 def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
-                  scale: bool = True) -> Certificate:
+                  scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
+                  degree: int = 1) -> Certificate:
     """A fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x of the PDC loop with these gains.
 
     Parameters
@@ -262,6 +315,14 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
         phi that certifies, by bisection on log phi in [1e-4, 1e4]).
     solver, tolerance, scale
         As :func:`tsfuzzy.certify`.
+    lyapunov_degree : int, optional
+        g >= 1: P(h) a homogeneous polynomial of degree g in the memberships,
+        with the rate term checked at the vertices of its polytope
+        (:mod:`.polynomial`). None (default): the published conditions of
+        Tanaka, Hori & Wang with Mozelli et al.'s slack and multipliers.
+    relaxation, degree
+        With ``lyapunov_degree``: ``relaxation="polya"`` and ``degree=d``
+        apply Pólya's test of degree d (default d = 0).
 
     Returns
     -------
@@ -290,11 +351,13 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     True
     """
     cert, _ = fuzzy_certificate(ts, gains, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
-                                scale=scale)
+                                scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
+                                degree=degree)
     return cert
 
 
-def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True):
+def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
+                     lyapunov_degree: int | None = None, relaxation: str = "wtg1996", degree: int = 1):
     """PDC gains with a fuzzy Lyapunov certificate (variables Pt_k, Rt, Y, Z_j; K_j = Z_j Y^-1).
 
     Parameters are those of :func:`certify_fuzzy` (without ``gains``);
@@ -311,5 +374,6 @@ def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance
     from ...core.common import Design
 
     cert, K = fuzzy_certificate(ts, None, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
-                                scale=scale)
+                                scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
+                                degree=degree)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

@@ -31,9 +31,10 @@ from math import gamma, pi
 import numpy as np
 
 from ....exceptions import ParameterError
+from ....lmi.simplex_polynomial import FuzzyMatrix
 from ...core.verify import definiteness_margin, rounding_error
 
-__all__ = ["region_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
+__all__ = ["FuzzyMatrix", "fuzzy_matrix", "region_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
            "inner_matrix", "sample_warnings",
            "RAYS", "MAX_RAYS", "RADII", "LINE_POINTS", "SEED"]
 
@@ -49,10 +50,16 @@ SEED = 20030401
 JUMP_RATIO = 10.0
 
 
-def region_level(ts, P: np.ndarray) -> float:
-    """The largest c with every ellipsoid {x^T P_k x <= c} inside the region's box (the states it bounds)."""
+def fuzzy_matrix(P) -> FuzzyMatrix:
+    """``P`` as a :class:`FuzzyMatrix`: itself, or the stack (r, n, n) of a linear P(h) = sum_k h_k P_k."""
+    return P if isinstance(P, FuzzyMatrix) else FuzzyMatrix.linear(P)
+
+
+def region_level(ts, P) -> float:
+    """The largest c with every ellipsoid {x^T P_k x <= c} inside the region's box (the states it bounds);
+    for a polynomial P(h), the ellipsoids of its hull (whose union holds Omega_c)."""
     levels = []
-    for Pk in P:
+    for Pk in fuzzy_matrix(P).hull:
         Pinv = np.linalg.inv(Pk)
         for name, (lo, hi) in ts.region.items():
             s = ts.state_names.index(name)
@@ -60,15 +67,15 @@ def region_level(ts, P: np.ndarray) -> float:
     return float(min(levels))
 
 
-def lyapunov_values(ts, P: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """V(x) = x^T (sum_k h_k(x) P_k) x at the rows of X."""
-    h = ts.memberships(X)
-    return np.einsum("nk,kab,na,nb->n", h, P, X, X)
+def lyapunov_values(ts, P, X: np.ndarray) -> np.ndarray:
+    """V(x) = x^T P(h(x)) x at the rows of X (P(h) = sum_k h_k(x) P_k for a stack P)."""
+    X = np.asarray(X, dtype=float)
+    return np.einsum("nab,na,nb->n", fuzzy_matrix(P).at(ts.memberships(X)), X, X)
 
 
-def level_extent(P: np.ndarray, c: float) -> np.ndarray:
+def level_extent(P, c: float) -> np.ndarray:
     """Per state, the largest |x_s| on the union of the ellipsoids x^T P_k x <= c (which holds Omega_c)."""
-    return np.sqrt(c * np.max([np.diag(np.linalg.inv(Pk)) for Pk in P], axis=0))
+    return np.sqrt(c * np.max([np.diag(np.linalg.inv(Pk)) for Pk in fuzzy_matrix(P).hull], axis=0))
 
 
 def _directions(n: int, count: int) -> tuple[np.ndarray, float]:
@@ -85,7 +92,7 @@ def _directions(n: int, count: int) -> tuple[np.ndarray, float]:
     return u / np.linalg.norm(u, axis=1, keepdims=True), float((area / count) ** (1 / (n - 1)))
 
 
-def sample_level_set(ts, P: np.ndarray, c: float, *, rays: int | None = None,
+def sample_level_set(ts, P, c: float, *, rays: int | None = None,
                      radii: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Points of Omega_c (a grid along each ray up to the union of the ellipsoids, and each ray's boundary)
     and, per point, the secant step delta (of the order of the sample spacing there; module notes).
@@ -94,12 +101,13 @@ def sample_level_set(ts, P: np.ndarray, c: float, *, rays: int | None = None,
     V >= min_k x^T P_k x > c); the first grid point with V > c and the one
     before bracket a boundary point, refined by 24 bisection steps.
     """
-    n = P.shape[1]
+    hull = fuzzy_matrix(P).hull
+    n = hull.shape[1]
     rays = min(RAYS * 2 ** max(n - 2, 0), MAX_RAYS) if rays is None else rays
     radii = (LINE_POINTS if n == 1 else RADII) if radii is None else radii
     U, dtheta = _directions(n, rays)
     rays = U.shape[0]
-    smax = np.sqrt(c / np.min(np.einsum("na,kab,nb->nk", U, P, U), axis=1))
+    smax = np.sqrt(c / np.min(np.einsum("na,kab,nb->nk", U, hull, U), axis=1))
     f = np.linspace(0.0, 1.0, radii + 1)[1:]
     X = (smax[:, None, None] * f[None, :, None]) * U[:, None, :]  # (rays, radii, n)
     V = lyapunov_values(ts, P, X.reshape(-1, n)).reshape(rays, radii)
@@ -230,12 +238,14 @@ def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30) -> dict:
     return dict(good, shrunk=True, first=first)
 
 
-def inner_matrix(P: np.ndarray) -> tuple[np.ndarray, float]:
-    """P_hi >= P_k for every k (numpy-checked, strictly: P_hi - P_k > 0), and the smallest such margin.
+def inner_matrix(P) -> tuple[np.ndarray, float]:
+    """P_hi >= P_k for every k (numpy-checked, strictly: P_hi - P_k > 0), and the smallest such margin
+    (for a polynomial P(h), P_hi above every matrix of its hull, so P_hi >= P(h)).
 
     P_hi = lambda S with S the mean of the P_k and lambda slightly above the
     largest eigenvalue of S^-1/2 P_k S^-1/2 over k.
     """
+    P = fuzzy_matrix(P).hull
     S = P.mean(axis=0)
     w, V = np.linalg.eigh(S)
     T = V / np.sqrt(w)[None, :]  # S^-1/2 in V's basis: T^T S T = I
