@@ -67,13 +67,16 @@ def test_the_pair_has_no_common_quadratic_p():
     assert sorted(np.round(lam.real, 1)) == [-52.4, -9.6]
 
 
-def test_design_file_is_conditionally_certified_and_quadratic_is_not(design_run):
+def test_design_file_is_certified_with_the_rate_proved_and_quadratic_is_not(design_run):
+    """The literature model records its memberships' structure, so the rate bound is proved (issue 25, item 5)."""
     code, doc, report, _ = design_run
     assert code == 0
     jsonschema.validate(doc, tsf.CERTIFICATE_SCHEMA)
-    assert doc["kind"] == "fuzzy-lyapunov" and doc["verified"] is True
-    assert doc["verdict"]["line"].startswith("conditionally certified (|dh_k/dt| <= phi_k assumed, sampled)")
-    assert "Certificate: **conditionally certified**" in report and "a sample, not a proof" in report
+    assert doc["kind"] == "fuzzy-lyapunov" and doc["verified"] is True and doc["status"] == "certified"
+    assert doc["verdict"]["line"].startswith("certified (|dh_k/dt| <= phi_k proved)")
+    proof = doc["bounds"]["fuzzy_lyapunov"]["rate_proof"]
+    assert proof["status"] == "proved" and all(b <= 2.0 for b in proof["bound"])
+    assert "Certificate: **certified**" in report and "proved on the certified set" in report
     # no common quadratic P exists for the (x1, x2) block, so neither quadratic comparison can succeed
     assert set(doc["comparisons"]) == {"these gains, quadratic V (wtg1996)", "quadratic PDC synthesis (wtg1996)"}
     assert all(c["verified"] is False for c in doc["comparisons"].values())

@@ -107,6 +107,8 @@ CLAIMS = [
     (r"bounds/fuzzy_lyapunov/(level|region_level|mu|phi_max)", _times(2.0), "a larger set or rate"),
     (r"bounds/fuzzy_lyapunov/(membership_rate|sampled_max_rate)/\d+", _times(0.5), "a smaller rate"),
     (r"bounds/fuzzy_lyapunov/sample_points", _times(10), "more points sampled"),
+    (r"bounds/fuzzy_lyapunov/rate_proof/bound/\d+", _times(0.5), "a smaller proved rate"),
+    (r"bounds/fuzzy_lyapunov/rate_proof/boxes", _times(10), "more boxes proved"),
 ]
 #: the design run's own claims (top level of the file only)
 RUN_CLAIMS = [
@@ -309,14 +311,19 @@ def test_every_stated_margin_is_checked(files):
     assert count > 200
 
 
-def test_a_conditional_certificate_says_so(files):
-    """Issue 20 item 5: the fuzzy-Lyapunov design's file says "conditionally certified" in status and verdict."""
+def test_a_fuzzy_certificate_is_conditional_unless_its_rate_is_proved(files):
+    """Issue 20 item 5 and issue 25 item 5: the fuzzy-Lyapunov design's model records its memberships'
+    structure, so its rate bound is proved and the file says "certified"; the same file without the proof
+    reads as conditional whatever its status says; no other design's file is conditional."""
     doc = json.loads(files["thw2003_fuzzy_lyapunov"])
     assert doc["kind"] == "fuzzy-lyapunov" and doc["verified"] is True
-    assert doc["status"] == "conditionally certified"
-    assert doc["verdict"]["certificate"] == "conditionally certified" and doc["verdict"]["conditional"] is True
-    assert Certificate.from_dict({k: v for k, v in doc.items() if k in FIELD_ROLES and k not in (
-        "design", "validation", "verdict", "comparisons", "final")}).conditional
+    assert doc["status"] == "certified" and doc["bounds"]["fuzzy_lyapunov"]["rate_proof"]["status"] == "proved"
+    assert doc["verdict"]["certificate"] == "certified" and doc["verdict"]["conditional"] is False
+    fields = {k: v for k, v in doc.items() if k in FIELD_ROLES and k not in (
+        "design", "validation", "verdict", "comparisons", "final")}
+    assert not Certificate.from_dict(fields).conditional
+    fl = {k: v for k, v in fields["bounds"]["fuzzy_lyapunov"].items() if k != "rate_proof"}
+    assert Certificate.from_dict(dict(fields, bounds={"fuzzy_lyapunov": fl})).conditional
     for name, text in files.items():
         other = json.loads(text)
         if name != "thw2003_fuzzy_lyapunov":

@@ -108,7 +108,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         ``cert.reasons`` which one binds and the largest value that is
         feasible (:mod:`tsfuzzy.certificates.families.pdc.diagnosis`; at most a few
         solves). The verdict never changes. False skips it.
-    lyapunov, membership_rate : optional
+    lyapunov, membership_rate, lyapunov_degree : optional
         ``lyapunov="fuzzy"`` with ``membership_rate=phi`` (a number, one per
         rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         assuming |dh_k/dt| <= phi_k on its level set (sampled, not proved;

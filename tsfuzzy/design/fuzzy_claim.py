@@ -89,12 +89,15 @@ def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
     if not isinstance(fl, FuzzyLyapunov):
         raise TypeError(f"fuzzy_claim needs a fuzzy-Lyapunov certificate with its result, got family {cert.family!r}")
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)
-    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level, None if K is None else (K[None] if K.ndim == 2 else K))
+    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level,
+                    None if K is None else (K[None] if K.ndim == 2 else K))
     phi = ", ".join(f"{p:.4g}" for p in fc.phi)
     text = (f"V(x) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts in the ellipsoid "
-            f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's assumption "
-            f"|dh_k/dt| <= phi_k = ({phi}) along it (conditional: the certificate sampled it on "
-            f"Omega_c = {{V <= {fc.level:.4g}}}, it did not prove it)")
+            f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's "
+            + (f"rate bound |dh_k/dt| <= phi_k = ({phi}) along it (proved on Omega_c = {{V <= {fc.level:.4g}}})"
+               if fl.proved_rate is not None else
+               f"assumption |dh_k/dt| <= phi_k = ({phi}) along it (conditional: the certificate sampled it on "
+               f"Omega_c = {{V <= {fc.level:.4g}}}, it did not prove it)"))
     return fc, text
 
 

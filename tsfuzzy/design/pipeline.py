@@ -106,7 +106,8 @@ class DesignResult:
         if set_is_empty(cert):  # a proof about the origin alone certifies no design
             head = "NOT certified: the certified set is empty (region of attraction x^T P x <= 0)"
         elif cert.verified:
-            head = "conditionally certified (|dh_k/dt| <= phi_k assumed, sampled)" if cert.conditional else "certified"
+            head = ("conditionally certified (|dh_k/dt| <= phi_k assumed, sampled)" if cert.conditional else
+                    "certified (|dh_k/dt| <= phi_k proved)" if cert.family == "fuzzy-lyapunov" else "certified")
             box = getattr(self.ts, "uncertainty", None)
             if box is not None:
                 head += f" for every parameter in {box.describe()}"

@@ -163,10 +163,13 @@ def _designed(result: Any, units: dict[str, str]) -> list[str]:
             f" ({spec.gains.relaxation})" if spec.gains.method != "rulewise-lqr" else "")]
     own = result_of(cert)  # the family's typed result (a refused certificate records none)
     if isinstance(own, FuzzyLyapunov):
-        L.append(f"- fuzzy Lyapunov function V = x^T (sum_k h_k(x) P_k) x, assumed |dh_k/dt| <= phi_k = "
-                 f"{fmt_value(own.membership_rate.tolist())} (sampled max "
-                 f"{fmt_value(own.sampled_max_rate.tolist())} over {own.sample_points} points of the certified "
-                 "set: a sample, not a proof)"
+        L.append(f"- fuzzy Lyapunov function V = x^T (sum_k h_k(x) P_k) x, "
+                 + (f"|dh_k/dt| <= phi_k = {fmt_value(own.membership_rate.tolist())} proved on the certified set "
+                    f"(interval arithmetic: |dh_k/dt| <= {fmt_value(own.proved_rate.tolist())}; sampled max "
+                    f"{fmt_value(own.sampled_max_rate.tolist())})" if own.proved_rate is not None else
+                    f"assumed |dh_k/dt| <= phi_k = {fmt_value(own.membership_rate.tolist())} (sampled max "
+                    f"{fmt_value(own.sampled_max_rate.tolist())} over {own.sample_points} points of the certified "
+                    "set: a sample, not a proof)")
                  + (f"; the largest phi certified: {fmt(own.phi_max)}" if own.phi_max is not None else ""))
     if spec.model.dt is not None:
         L.append(f"- digital PDC: the TS model sampled with a zero-order hold at T = {fmt(spec.model.dt)} s "

@@ -11,6 +11,7 @@ from ..exceptions import ArgumentTypeError, ParameterError, RegionError
 from .lpv import QuasiLPV, check_region
 from .model import Rule, TSModel
 from .origin import ModelOrigin
+from .premises import AffinePremises
 
 __all__ = ["sector_model", "local_model"]
 
@@ -95,10 +96,14 @@ def sector_model(lpv: QuasiLPV, region: dict[str, tuple[float, float]], *, tight
         origin = ModelOrigin("sector_model", "model", "the TS model only: the bounds of theta over the region are "
                              "sampled estimates, not guaranteed, so the sector model is not proven exact there: not "
                              "a certificate for the plant")
+    form = None
+    if all(hi > lo for lo, hi in bounds):  # the structure of the memberships, for a proved rate bound
+        form = AffinePremises(tuple(s.name for s in lpv.scheduling), tuple(s.func for s in lpv.scheduling),
+                              tuple(bounds), tuple(vertices))
     return TSModel(rules, state_names=lpv.state_names, input_names=lpv.input_names, memberships=memberships,
                    kind="sector", exact=exact, region=region, E=lpv.E, w_max=lpv.w_max,
                    info={"theta_bounds": hows, "exactness": exactness, "lpv_notes": lpv.notes}, plant_lpv=lpv,
-                   origin=origin)
+                   origin=origin, premise_form=form)
 
 
 def _triangular(c, grid):

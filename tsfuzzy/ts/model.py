@@ -15,9 +15,10 @@ from .._validation import (check_finite_array, check_integer, check_matrix, chec
                            renamed_keywords)
 from ..exceptions import ArgumentTypeError, ImmutableError, ParameterError, ShapeError, TsfuzzyError
 from .lpv import check_region
-from .memberships import MembershipCheck, check_memberships, check_rule_structure
+from .memberships import MembershipCheck, check_memberships, check_rule_structure, membership_sample
 from .controllability import RuleDiagnosis, UncontrollableMode, pbh_uncontrollable
 from .origin import ModelOrigin
+from .premises import AffinePremises
 from .uncertainty import ParameterBox
 
 __all__ = ["Rule", "TSModel", "RuleDiagnosis", "UncontrollableMode"]
@@ -139,6 +140,11 @@ class TSModel:
         (k, i), premise i at parameter vertex k, has premise i; its
         membership is h_i(x) alpha_k with alpha unknown, and every rule of
         one premise shares the PDC gain K_i, so the law schedules on h only.
+    premise_form : AffinePremises or None
+        The memberships as products of affine weights of scheduling
+        variables (:mod:`tsfuzzy.ts.premises`; set by :func:`~tsfuzzy.sector_model`,
+        checked against the memberships on their sample): with it, a fuzzy
+        Lyapunov certificate proves its rate bound instead of sampling it.
     dt : float or None
         None: a continuous-time model x' = sum_j h_j (A_j x + B_j u). T > 0 (seconds): a
         discrete-time model x(k+1) = sum_j h_j(x(k)) (A_j x(k) + B_j u(k)) sampled at period T
@@ -153,7 +159,7 @@ class TSModel:
                  E=None, w_max=None, info: dict | None = None, plant_lpv=None, normalize: bool = False,
                  origin: ModelOrigin | None = None, dt: float | None = None,
                  structure_source: str | None = None, uncertainty: ParameterBox | None = None,
-                 premise_of: Sequence[int] | None = None):
+                 premise_of: Sequence[int] | None = None, premise_form: AffinePremises | None = None):
         if isinstance(rules, (str, bytes)) or not hasattr(rules, "__len__") or not rules:
             raise ShapeError(f"a TS model needs a non-empty sequence of rules, got {rules!r}")
         for j, rule in enumerate(rules):
@@ -235,6 +241,12 @@ class TSModel:
             if len(premise_of) != r or uncertainty is None or memberships is None:
                 raise ParameterError(f"premise_of needs one premise index per rule ({r}), memberships and an "
                                      "uncertainty box")
+        if premise_form is not None:  # a record of the memberships' structure, checked, not trusted
+            if not isinstance(premise_form, AffinePremises) or memberships is None or premise_form.n_rules != r:
+                raise ParameterError(f"premise_form must be an AffinePremises with one vertex per rule ({r}), on a "
+                                     f"model with memberships; got {premise_form!r}")
+            premise_form.check_against(self._memberships, membership_sample(self.state_names, region)[0])
+        self.premise_form = premise_form  # h as products of affine weights of theta(x) (ts/premises.py) or None
         self.uncertainty = uncertainty  # the parameter box the rules' vertices cover (ts/uncertainty.py)
         self.premise_of = premise_of  # rule -> its premise: rules of one premise share the PDC gain
         self.info = MappingProxyType(self.info)  # read-only, like every other attribute from here on
@@ -259,7 +271,8 @@ class TSModel:
     def from_matrices(cls, As, Bs=None, memberships: Callable | None = None, *, state_names=None,
                       input_names=None, labels=None, E=None, w_max=None, exact: bool = False,
                       region=None, pairs=None, max_active=None, normalize: bool = False,
-                      dt: float | None = None, uncertainty: ParameterBox | None = None) -> "TSModel":
+                      dt: float | None = None, uncertainty: ParameterBox | None = None,
+                      premise_form: AffinePremises | None = None) -> "TSModel":
         """Rules given directly: as matrices, as (A, B) pairs, or as ``control.StateSpace``.
 
         Parameters
@@ -298,6 +311,11 @@ class TSModel:
             no memberships) cover: you state that the matrices are multi-affine
             in the parameters and the rules are the box's corners (see
             :mod:`tsfuzzy.ts.uncertainty`); certificates name the box.
+        premise_form : AffinePremises, optional
+            The memberships' structure, h_j = prod_k w_k(theta_k(x)) with
+            affine weights (:class:`~tsfuzzy.AffinePremises`), checked against
+            ``memberships`` on their sample: a fuzzy Lyapunov certificate then
+            proves its rate bound (interval arithmetic) instead of sampling it.
 
         Raises
         ------
@@ -325,7 +343,8 @@ class TSModel:
         rules = rules_from(As, Bs, labels, period=dt)
         return cls(rules, state_names=state_names, input_names=input_names, memberships=memberships,
                    kind="matrices", E=E, w_max=w_max, exact=exact, region=region, pairs=pairs,
-                   max_active=max_active, normalize=normalize, dt=dt, uncertainty=uncertainty)
+                   max_active=max_active, normalize=normalize, dt=dt, uncertainty=uncertainty,
+                   premise_form=premise_form)
 
     def rule(self, j: int) -> Rule:
         """Rule ``j`` (0-based; negative counts from the end), which knows the model's names.

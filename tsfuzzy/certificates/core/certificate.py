@@ -278,12 +278,21 @@ class Certificate:
         """True when the claim rests on an assumption sampled, not proved: a fuzzy Lyapunov function's
         bound |dh_k/dt| <= phi_k on its level set
         (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`); its file's
-        ``status`` (and a design file's ``verdict``) then says "conditionally certified"."""
-        return self.family == "fuzzy-lyapunov" or self.status == CONDITIONAL
+        ``status`` (and a design file's ``verdict``) then says "conditionally certified". A fuzzy Lyapunov
+        certificate whose rate bound was proved (``bounds["fuzzy_lyapunov"]["rate_proof"]``,
+        :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.rate_proof`) with status "certified" is not."""
+        if self.status == CONDITIONAL:
+            return True
+        if self.family != "fuzzy-lyapunov":
+            return False
+        proof = (self.bounds or {}).get("fuzzy_lyapunov", {}).get("rate_proof")
+        return not (self.status == "certified" and isinstance(proof, dict) and proof.get("status") == "proved")
 
     def _verdict(self) -> str:
         if self.verified:
-            return "conditionally certified (|dh/dt| <= phi assumed, sampled)" if self.conditional else "certified"
+            if self.conditional:
+                return "conditionally certified (|dh/dt| <= phi assumed, sampled)"
+            return "certified (|dh/dt| <= phi proved)" if self.family == "fuzzy-lyapunov" else "certified"
         return "NOT certified" if self.status == "not certified" else f"NOT certified ({self.status})"
 
     def __repr__(self) -> str:

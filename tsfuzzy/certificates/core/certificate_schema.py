@@ -36,6 +36,9 @@ _NUM_OR_NULL = {"type": ["number", "null"]}
 _NUMBER_MAP = {"type": "object", "additionalProperties": _NUMBER}
 _INTEGERS = {"type": "array", "items": {"type": "integer"}}
 _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
+#: the rate bound of a fuzzy Lyapunov certificate, when proved (fuzzy_lyapunov/rate_proof.py); absent when sampled
+_RATE_PROOF = {"rate_proof": _strict({"status": {"enum": ["proved"]}, "bound": _VECTOR,
+                                      "boxes": {"type": "integer", "minimum": 1}, "method": {"type": "string"}})}
 
 #: Every key of :meth:`tsfuzzy.Certificate.to_dict` and its schema (the one definition of the fields).
 CERTIFICATE_FIELDS: dict[str, dict] = {
@@ -106,13 +109,15 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "P_k": _MATRICES, "R": _MATRIX, "M": _MATRIX, "N": _MATRIX, "membership_rate": _VECTOR, "level": _NUMBER,
             "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
             "mu": _NUM_OR_NULL, "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"},
-            "reference": {"type": "string"}})}, "fuzzy Lyapunov function, assuming |dh_k/dt| <= membership_rate_k"),
+            "reference": {"type": "string"}}, optional=_RATE_PROOF)},
+                "fuzzy Lyapunov function, assuming |dh_k/dt| <= membership_rate_k"),
         _strict({"fuzzy_lyapunov": _strict({  # V = x^T P(h) x, P(h) polynomial in h (fuzzy_lyapunov/polynomial.py)
             "P_k": _MATRICES, "exponents": {"type": "array", "items": _INTEGERS}, "hull": _MATRICES,
             "lyapunov_degree": {"type": "integer", "minimum": 1}, "polya_degree": {"type": "integer", "minimum": 0},
             "rate_term": {"enum": ["vertices"]}, "membership_rate": _VECTOR, "level": _NUMBER,
             "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
-            "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"}, "reference": {"type": "string"}})},
+            "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"}, "reference": {"type": "string"}},
+            optional=_RATE_PROOF)},
                 "fuzzy Lyapunov function with P(h) = sum_alpha h^alpha P_k (P_k one per row of exponents), "
                 "assuming |dh_k/dt| <= membership_rate_k")]}),
     "input_bound": _nullable(_strict(_REQUESTED, "max |u| on the ellipsoid, a promise of the linear gain")),

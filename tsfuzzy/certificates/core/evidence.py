@@ -34,9 +34,10 @@ def _nullable(schema: dict) -> dict:
     return {"anyOf": [schema, {"type": "null"}]}
 
 
-def _strict(properties: dict, description: str = "") -> dict:
+def _strict(properties: dict, description: str = "", optional: dict | None = None) -> dict:
+    """An object with exactly these properties, all required (and the ``optional`` ones, which may be absent)."""
     out = {"type": "object", "additionalProperties": False, "required": sorted(properties),
-           "properties": properties}
+           "properties": dict(properties, **(optional or {}))}
     if description:
         out["description"] = description
     return out

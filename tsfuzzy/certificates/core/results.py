@@ -93,6 +93,7 @@ class FuzzyLyapunov:
     reference: str
     exponents: np.ndarray | None = None
     hull: np.ndarray | None = None
+    proved_rate: np.ndarray | None = None
 
     @classmethod
     def of(cls, bounds: dict) -> "FuzzyLyapunov":
@@ -103,7 +104,8 @@ class FuzzyLyapunov:
                    int(f["sample_points"]), None if f.get("phi_max") is None else float(f["phi_max"]),
                    str(f["meaning"]), str(f["reference"]),
                    np.asarray(f["exponents"], dtype=int) if polynomial else None,
-                   np.asarray(f["hull"], dtype=float) if polynomial else None)
+                   np.asarray(f["hull"], dtype=float) if polynomial else None,
+                   np.asarray(f["rate_proof"]["bound"], dtype=float) if f.get("rate_proof") else None)
 
     @property
     def lyapunov_matrix(self):

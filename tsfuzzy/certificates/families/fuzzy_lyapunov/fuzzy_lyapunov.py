@@ -134,13 +134,43 @@ def _not_certified(base: dict, res: dict, K, why: tuple, P=None, rows=()) -> Cer
 
 
 def _region_claims(ts, sol) -> dict:
-    """The level c, the sampled rates on Omega_c, and the inner ellipsoid P_hi (see the module notes)."""
+    """The level c, the sampled rates on Omega_c, the inner ellipsoid P_hi, and, when the model records its
+    memberships' structure, the rate bound proved (or refuted) on Omega_c (:mod:`.rate_proof`)."""
+    from .rate_proof import proved_level
     from .region import inner_matrix, rate_level, region_level
 
     c_region = region_level(ts, sol.P)
     lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region)
     P_hi, hi_margin = inner_matrix(sol.P)
-    return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin)
+    out = dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
+               sampled_level=lv["level"], refuted=None)
+    if getattr(ts, "premise_form", None) is None or not lv["ok"]:
+        return out
+    proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"])
+    out.update(proof=proof, attempts=attempts)
+    if proof is not None:
+        out["level"] = proof.level
+        return out
+    refuted = [a for a in attempts if a.status == "refuted"]
+    if refuted:  # the sample missed it: below the smallest refuted level, or no certificate at all
+        below = [a for a in attempts if a.level < refuted[-1].level and a.status != "refuted"]
+        out["refuted"] = refuted[-1]
+        if below:
+            out["level"] = below[0].level
+        else:
+            out["ok"] = False
+    return out
+
+
+def _proof_text(rg: dict) -> str:
+    """What the rate proof showed, in a sentence (for the scope and the reasons)."""
+    proof = rg["proof"]
+    if proof is not None:
+        return (f"|dh_k/dt| <= {_fmt(proof.bound)} on Omega_c, proved by interval arithmetic on {proof.boxes} "
+                "boxes covering it (the memberships are products of affine weights of their scheduling variables, "
+                "checked against them; gradients by interval forward differentiation)")
+    tried = "; ".join(f"at c = {a.level:.4g}: {a.status} ({a.message})" for a in rg["attempts"])
+    return f"the rate bound could not be proved ({tried})"
 
 
 def _rate_failure(ts, sol, lv: dict) -> str:
@@ -183,23 +213,38 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
     Pinv = np.linalg.inv(P_hi)
     roa = {"level": float(c), "extents": {s: float(np.sqrt(c * Pinv[k, k])) for k, s in enumerate(ts.state_names)}}
     rates = _fmt(rg["max_rates"])
-    assumption = (f"assumes |dh_k/dt| <= phi_k = {_fmt(sol.phi)} on Omega_c = {{x : {V} <= "
-                  f"{c:.4g}}} and memberships continuous and piecewise C1 there; sampled max |dh_k/dt| = {rates} "
-                  f"over {rg['points']} points of Omega_c (on jittered rays from 0 and its boundary; the largest of "
-                  "finite differences and secants of the sample spacing, times the TS closed loop): a sample, "
-                  "not a proof")
-    notes = [f"conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at {rg['points']} points, "
-             f"not proved), V(x) = {V} decreases along every trajectory of the TS closed loop "
-             f"in Omega_c (c = {c:.4g}), and Omega_c lies in the model's region (each ellipsoid x^T P_k x <= c "
-             f"does{'; ' + hull_note if hull_note else ''}); so every trajectory that starts in the ellipsoid "
+    proved = rg["proof"] is not None
+    if proved:
+        assumption = (f"the rate bound |dh_k/dt| <= phi_k = {_fmt(sol.phi)} holds on Omega_c = {{x : {V} <= "
+                      f"{c:.4g}}}: {_proof_text(rg)}; sampled max |dh_k/dt| = {rates} over {rg['points']} points")
+        head = (f"certified: |dh_k/dt| <= phi_k holds on Omega_c (proved, not sampled), so V(x) = {V} decreases "
+                "along every trajectory of the TS closed loop")
+    else:
+        assumption = (f"assumes |dh_k/dt| <= phi_k = {_fmt(sol.phi)} on Omega_c = {{x : {V} <= "
+                      f"{c:.4g}}} and memberships continuous and piecewise C1 there; sampled max |dh_k/dt| = {rates} "
+                      f"over {rg['points']} points of Omega_c (on jittered rays from 0 and its boundary; the largest "
+                      "of finite differences and secants of the sample spacing, times the TS closed loop): a sample, "
+                      "not a proof")
+        head = (f"conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at {rg['points']} "
+                f"points, not proved), V(x) = {V} decreases along every trajectory of the TS closed loop")
+    notes = [f"{head} in Omega_c (c = {c:.4g}), and Omega_c lies in the model's region (each ellipsoid x^T P_k x "
+             f"<= c does{'; ' + hull_note if hull_note else ''}); so every trajectory that starts in the ellipsoid "
              f"x^T P x <= {c:.4g} (P = P_hi >= every P_k, "
              "the region of attraction reported) stays in Omega_c and tends to 0",
-             f"this is a non-quadratic (fuzzy) Lyapunov certificate: it holds under the assumption on the "
-             f"membership rates, which tsfuzzy checked on a sample only ({assumption})", form_note]
+             (f"this is a non-quadratic (fuzzy) Lyapunov certificate whose rate bound is proved ({assumption})"
+              if proved else
+              f"this is a non-quadratic (fuzzy) Lyapunov certificate: it holds under the assumption on the "
+              f"membership rates, which tsfuzzy checked on a sample only ({assumption})"), form_note]
+    if rg["attempts"] and not proved:
+        notes.append(_proof_text(rg) + "; the certificate stays conditional")
+    if c < rg["sampled_level"]:
+        notes.append(f"the level was lowered from {rg['sampled_level']:.4g} (where the sampled rates keep within "
+                     f"phi) to {c:.4g}, where the rate bound is "
+                     + ("proved" if proved else "not refuted (at the larger level it was: the sample missed it)"))
     notes += sample_warnings(rg)
     if rg["shrunk"]:
         notes.append(f"the level was shrunk from {rg['c_region']:.4g} (the largest that fits the region) to "
-                     f"{c:.4g}, where the sampled rates keep within phi (at the larger level |dh_"
+                     f"{rg['sampled_level']:.4g}, where the sampled rates keep within phi (at the larger level |dh_"
                      f"{rg['first']['worst_rule'] + 1}/dt| reached {rg['first']['worst_rate']:.4g})")
     if rate_max is not None:
         notes.append(f'membership_rate="max": the largest uniform phi certified is {rate_max[0]:.4g}'
@@ -212,10 +257,16 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
     fl = dict(own, membership_rate=sol.phi.tolist(), level=float(c), region_level=float(rg["c_region"]),
               sampled_max_rate=np.asarray(rg["max_rates"]).tolist(), sample_points=int(rg["points"]),
               phi_max=None if rate_max is None else rate_max[0],
-              meaning=f"V = {V} decreases on {{V <= level}} assuming |dh_k/dt| <= membership_rate_k there "
-                      "(sampled, not proved); {x^T P x <= level} is inside it",
+              meaning=f"V = {V} decreases on {{V <= level}} " + (
+                  "where |dh_k/dt| <= membership_rate_k holds (proved: rate_proof)" if proved else
+                  "assuming |dh_k/dt| <= membership_rate_k there (sampled, not proved)")
+              + "; {x^T P x <= level} is inside it",
               reference=base["relaxation_reference"])
-    cert = Certificate(verified=True, status=CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
+    if proved:
+        fl["rate_proof"] = {"status": "proved", "bound": np.asarray(rg["proof"].bound).tolist(),
+                            "boxes": int(rg["proof"].boxes), "method": "interval arithmetic and bisection over "
+                            "boxes covering Omega_c (rate_proof.py)"}
+    cert = Certificate(verified=True, status="certified" if proved else CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
                        region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl},
@@ -291,6 +342,14 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     rg = _region_claims(ts, sol)
     if not rg["ok"] or not rg["hi_margin"] > 0:
         why = _rate_failure(ts, sol, rg) if not rg["ok"] else "the inner ellipsoid P_hi >= P_k failed its check"
+        if rg["refuted"] is not None:
+            a = rg["refuted"]
+            point = ", ".join(f"{s} = {v:.4g}" for s, v in zip(ts.state_names, a.point))
+            why = (f"the LMIs hold for phi = {_fmt(sol.phi)}, and the sampled rates stayed within it, but the rate "
+                   f"bound is refuted: at ({point}), inside Omega_c with c = {a.level:.4g}, "
+                   f"|dh_{a.rule + 1}/dt| = {a.rate:.4g} > phi_{a.rule + 1} = {sol.phi[a.rule]:.4g} (found by the "
+                   "interval proof's bisection; every smaller level tried was refuted too): a larger "
+                   "membership_rate is needed")
         return _not_certified(base, dict(res, worst=found["worst"]), sol.K, (why,), rows=found["rows"],
                               P=rg["P_hi"]), None
     cert = _certified(ts, base, res, sol, rg, rate_max)

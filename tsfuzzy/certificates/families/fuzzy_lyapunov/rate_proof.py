@@ -1,0 +1,236 @@
+"""The rate bound |dh_k/dt| <= phi_k proved on the certified level set, by interval arithmetic and bisection.
+
+A fuzzy Lyapunov certificate holds where the memberships' rates stay
+within phi. When the model records its memberships' structure (products of
+affine weights of scheduling variables theta(x): :class:`~tsfuzzy.ts.premises.AffinePremises`,
+set by :func:`~tsfuzzy.sector_model` and the literature models, checked
+against the memberships), the bound is proved instead of sampled:
+
+1. Omega_c = {V <= c} lies in the union of the ellipsoids {x^T P_b x <= c} of
+   P(h)'s hull matrices P_b, hence in the box B0 = [-e, e] of their extents.
+2. On a box B, the TS closed loop x' = sum_ij h_i h_j G_ij x (G_ij = A_i -
+   B_i K_j; one gain: G_i = A_i - B_i K) is a convex combination of the
+   G_ij x, so each x'_s lies in the hull of the intervals of (G_ij x)_s over
+   B (a linear form: exact, padded for rounding).
+3. grad theta_k over B is enclosed by forward differentiation on intervals
+   (:mod:`tsfuzzy.ts.derivatives`), so theta_k' = grad theta_k . x' lies in
+   an interval; with the weights' intervals W over B,
+   |dh_j/dt| <= sum_k |theta_k'| max_B prod_{l != k} w_l / (hi_k - lo_k)
+   (:mod:`tsfuzzy.ts.premises`).
+4. A box outside every ellipsoid (an interval lower bound of x^T P_b x
+   above c for every b) is dropped; a box whose bound is within phi is
+   proved; any other box is halved along its widest side (relative to B0).
+   At each split, the box's centre is tested: if it lies in Omega_c (V
+   evaluated there) and its own rate (the same formulas on the point)
+   exceeds phi, the bound is **refuted** there.
+
+The result is "proved" (every box of B0 dropped or proved; the proved
+bound is the largest box bound), "refuted" (a point of Omega_c where the
+rate exceeds phi), or "undecided" (the box budget spent, or theta not
+differentiable on intervals): then the certificate stays conditional.
+
+References
+----------
+R. E. Moore, R. B. Kearfott, M. J. Cloud, Introduction to Interval Analysis,
+SIAM 2009, ch. 5-6 (natural extension, subdivision). L. B. Rall, Automatic
+Differentiation, LNCS 120, 1981.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ....exceptions import NotEnclosableError
+from ....lmi.simplex_polynomial import FuzzyMatrix
+from ....ts.derivatives import gradient_enclosure
+from ....ts.intervals import Interval
+from .region import level_extent, lyapunov_values
+
+__all__ = ["RateProof", "prove_rate", "proved_level", "MAX_BOXES"]
+
+#: the most boxes one proof examines
+MAX_BOXES = 20000
+_EPS = np.finfo(float).eps
+
+
+@dataclass(frozen=True)
+class RateProof:
+    """The outcome of :func:`prove_rate`.
+
+    Attributes
+    ----------
+    status : {"proved", "refuted", "undecided"}
+    bound : ndarray or None
+        Proved: per rule, an upper bound of |dh_k/dt| on Omega_c (<= phi_k).
+    boxes : int
+        Boxes examined.
+    point : ndarray or None
+        Refuted: a point of Omega_c where |dh_k/dt| > phi_k.
+    rule : int or None
+        Refuted: that k (0-based).
+    rate : float or None
+        Refuted: |dh_k/dt| there.
+    message : str
+        One sentence saying what was shown.
+    """
+
+    status: str
+    bound: np.ndarray | None = None
+    boxes: int = 0
+    point: np.ndarray | None = None
+    rule: int | None = None
+    rate: float | None = None
+    message: str = ""
+    level: float = field(default=0.0)
+
+
+def _closed_loops(ts, K) -> np.ndarray:
+    A, B = np.asarray(ts.As, dtype=float), np.asarray(ts.Bs, dtype=float)
+    K = np.asarray(K, dtype=float)
+    return np.array([A[i] - B[i] @ K[j] for i in range(A.shape[0]) for j in range(K.shape[0])])
+
+
+def _flow_box(G: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per state, an interval holding (G x)_s for every G of the stack and x of the box (padded outwards)."""
+    c, r = (lo + hi) / 2, (hi - lo) / 2
+    mid = G @ c
+    rad = np.abs(G) @ r
+    pad = 4 * (G.shape[1] + 2) * _EPS * (np.abs(G) @ (np.abs(c) + r)) + 1e-300
+    return (mid - rad - pad).min(axis=0), (mid + rad + pad).max(axis=0)
+
+
+def _quadratic_lower(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """A lower bound of x^T P_b x over the box, per matrix of the stack (interval arithmetic, padded)."""
+    n = lo.shape[0]
+    sq_lo = np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(lo ** 2, hi ** 2))
+    sq_hi = np.maximum(lo ** 2, hi ** 2)
+    prods = np.stack([np.outer(lo, lo), np.outer(lo, hi), np.outer(hi, lo), np.outer(hi, hi)])
+    pmin, pmax = prods.min(axis=0), prods.max(axis=0)
+    np.fill_diagonal(pmin, 0.0)
+    np.fill_diagonal(pmax, 0.0)
+    terms = np.where(P >= 0, P * pmin, P * pmax)  # (b, n, n) off-diagonal lower ends
+    diag = np.where(np.diagonal(P, axis1=1, axis2=2) >= 0, np.diagonal(P, axis1=1, axis2=2) * sq_lo,
+                    np.diagonal(P, axis1=1, axis2=2) * sq_hi)
+    total = terms.sum(axis=(1, 2)) + diag.sum(axis=1)
+    scale = np.abs(P).sum(axis=(1, 2)) * float(np.max(sq_hi))
+    return total - 4 * (n * n + 2) * _EPS * scale
+
+
+def _interval_rate(form, G, lo, hi) -> np.ndarray:
+    """Per rule, an upper bound of |dh_j/dt| over the box (module notes, steps 2-3)."""
+    flo, fhi = _flow_box(G, lo, hi)
+    flow = [Interval(float(a), float(b)) for a, b in zip(flo, fhi)]
+    p = len(form.functions)
+    speed, w_lo, w_hi = np.zeros(p), np.zeros(p), np.zeros(p)
+    for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
+        value, grad = gradient_enclosure(f, lo, hi)
+        dtheta = Interval(0.0, 0.0)
+        for g, x in zip(grad, flow):
+            if g.lo != 0.0 or g.hi != 0.0:
+                dtheta = dtheta + g * x
+        speed[k] = max(abs(dtheta.lo), abs(dtheta.hi)) / (thi - tlo) * (1 + 1e-12)
+        w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
+        w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
+    bound = np.zeros(form.n_rules)
+    for j, v in enumerate(form.vertices):
+        top = np.where(np.asarray(v) == 1, w_hi, 1.0 - w_lo)  # the largest value of each factor on the box
+        for k in range(p):
+            others = np.prod(np.delete(top, k)) if p > 1 else 1.0
+            bound[j] += speed[k] * min(others, 1.0)
+    return bound * (1 + 1e-12)
+
+
+def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
+    """|dh_j/dt| at the point x along the TS closed loop, by the structure's formula (floats)."""
+    h = ts.memberships(x[None])[0]
+    Kh = np.einsum("j,jmn->mn", h, K) if K.shape[0] > 1 else K[0]
+    xdot = ts.dynamics(x[None], (-Kh @ x)[None])[0]
+    p = len(form.functions)
+    w = form.weights(x[None])[0]
+    dw = np.zeros(p)
+    for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
+        value, grad = gradient_enclosure(f, x, x)
+        theta = (value.lo + value.hi) / 2
+        if tlo < theta < thi:  # the clip is inactive: w_k' = theta_k' / (hi - lo)
+            dw[k] = sum((g.lo + g.hi) / 2 * xs for g, xs in zip(grad, xdot)) / (thi - tlo)
+    rates = np.zeros(form.n_rules)
+    for j, v in enumerate(form.vertices):
+        factors = np.where(np.asarray(v) == 1, w, 1.0 - w)
+        signs = np.where(np.asarray(v) == 1, 1.0, -1.0)
+        rates[j] = abs(sum(signs[k] * dw[k] * (np.prod(np.delete(factors, k)) if p > 1 else 1.0)
+                           for k in range(p)))
+    return rates
+
+
+def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> RateProof:
+    """Prove or refute |dh_k/dt| <= phi_k on Omega_c = {x^T P(h(x)) x <= level} (module notes).
+
+    ``ts.premise_form`` must be set; ``P`` a stack (r, n, n) or a FuzzyMatrix; ``K`` (rules or 1, m, n).
+    """
+    form = ts.premise_form
+    fm = P if isinstance(P, FuzzyMatrix) else FuzzyMatrix.linear(P)
+    phi = np.asarray(phi, dtype=float)
+    K = np.asarray(K, dtype=float)
+    G = _closed_loops(ts, K)
+    e = level_extent(fm, level) * (1 + 1e-9)
+    hull, c = fm.hull, float(level)
+    heap: list = [(0.0, 0, -e, e)]
+    count, proved_bound, serial = 0, np.zeros(phi.shape[0]), 1
+    try:
+        while heap:
+            if count >= max_boxes:
+                return RateProof("undecided", boxes=count, level=c, message=(
+                    f"the rate bound was neither proved nor refuted within {max_boxes} boxes of Omega_c"))
+            _, _, lo, hi = heapq.heappop(heap)
+            count += 1
+            if np.all(_quadratic_lower(hull, lo, hi) > c):
+                continue  # outside every ellipsoid of the hull, so outside Omega_c
+            bound = _interval_rate(form, G, lo, hi)
+            if np.all(bound <= phi):
+                proved_bound = np.maximum(proved_bound, bound)
+                continue
+            mid = (lo + hi) / 2
+            if lyapunov_values(ts, fm, mid[None])[0] <= c * (1 - 1e-9):
+                rates = _point_rate(ts, form, K, mid)
+                bad = rates > phi * (1 + 1e-9)
+                if np.any(bad):
+                    k = int(np.argmax(rates / phi))
+                    return RateProof("refuted", boxes=count, point=mid, rule=k, rate=float(rates[k]), level=c,
+                                     message=f"|dh_{k + 1}/dt| = {rates[k]:.4g} > phi_{k + 1} = {phi[k]:.4g} at a "
+                                             "point of Omega_c")
+            s = int(np.argmax((hi - lo) / e))
+            left_hi, right_lo = hi.copy(), lo.copy()
+            left_hi[s] = right_lo[s] = mid[s]
+            excess = float(np.max(bound / phi))
+            for a, b in ((lo, left_hi), (right_lo, hi)):
+                heapq.heappush(heap, (-excess, serial, a, b))
+                serial += 1
+    except NotEnclosableError as exc:
+        return RateProof("undecided", boxes=count, level=c,
+                         message=f"a scheduling variable has no interval derivative here ({exc})")
+    return RateProof("proved", bound=proved_bound, boxes=count, level=c,
+                     message=f"|dh_k/dt| <= {np.array2string(proved_bound, precision=4)} on Omega_c, proved on "
+                             f"{count} boxes by interval arithmetic")
+
+
+#: the levels tried, as fractions of the sampled level, until one is proved
+LEVEL_FRACTIONS = (1.0, 0.8, 0.6, 0.4, 0.2, 0.05)
+#: boxes per level tried
+BOXES_PER_LEVEL = 3000
+
+
+def proved_level(ts, P, K, phi, sampled_level: float) -> tuple[RateProof | None, list[RateProof]]:
+    """The first level of :data:`LEVEL_FRACTIONS` x ``sampled_level`` whose rate bound is proved, and every
+    attempt (in order): (the proof or None, attempts)."""
+    attempts = []
+    for frac in LEVEL_FRACTIONS:
+        res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=BOXES_PER_LEVEL)
+        attempts.append(res)
+        if res.status == "proved":
+            return res, attempts
+        if res.status == "undecided" and "no interval derivative" in res.message:
+            break  # the same at every level
+    return None, attempts

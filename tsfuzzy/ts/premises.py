@@ -1,0 +1,102 @@
+"""Memberships with a known structure: products of affine weights of scheduling variables.
+
+A sector model's memberships (Tanaka & Wang 2001, sec. 2.2), and those of
+many literature examples, are
+
+    h_j(x) = prod_k w_k^(v_jk)(theta_k(x)),   w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1),
+                                              w_k^0 = 1 - w_k^1,
+
+one vertex v_j in {0, 1}^p per rule. Written so, their rates are bounded
+from the scheduling variables' gradients: where the clip is inactive,
+
+    dh_j/dt = sum_k (+-1 / (hi_k - lo_k)) (prod_{l != k} w_l^(v_jl)) grad theta_k(x) . x',
+
+and the clip only lowers |dw/dt| (it is 1-Lipschitz, with slope 0 outside),
+so |dh_j/dt| <= sum_k |grad theta_k(x) . x'| W_jk / (hi_k - lo_k), W_jk the
+largest of the other factors. :class:`AffinePremises` records the structure
+(the model checks it against its memberships on the membership sample, so
+the record is not trusted) and the certificate uses it to prove the rate
+bound of a fuzzy Lyapunov function with interval arithmetic
+(:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.rate_proof`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..exceptions import ParameterError
+
+__all__ = ["AffinePremises"]
+
+
+@dataclass(frozen=True, eq=False)
+class AffinePremises:
+    """h_j(x) = prod_k w_k^(v_jk)(theta_k(x)) (module notes).
+
+    Attributes
+    ----------
+    names : tuple of str
+        The scheduling variables' names.
+    functions : tuple of callable
+        theta_k(x), written with numpy operations on ``x[..., s]`` (so that
+        they run on intervals: :mod:`tsfuzzy.ts.derivatives`).
+    bounds : tuple of (lo, hi)
+        The interval each theta_k is mapped from (lo < hi).
+    vertices : tuple of tuple of int
+        One (p,) vertex of 0s and 1s per rule.
+    """
+
+    names: tuple
+    functions: tuple
+    bounds: tuple
+    vertices: tuple
+
+    def __post_init__(self):
+        p = len(self.functions)
+        if len(self.names) != p or len(self.bounds) != p:
+            raise ParameterError(f"AffinePremises needs one name and one (lo, hi) per function ({p}); got "
+                                 f"{len(self.names)} names and {len(self.bounds)} bounds")
+        for name, (lo, hi) in zip(self.names, self.bounds):
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise ParameterError(f"the bounds of {name!r} must be finite with lo < hi, got ({lo}, {hi})")
+        for j, v in enumerate(self.vertices):
+            if len(v) != p or any(b not in (0, 1) for b in v):
+                raise ParameterError(f"vertex {j} must be {p} entries of 0 or 1, got {v!r}")
+        for f in self.functions:
+            if not callable(f):
+                raise ParameterError(f"AffinePremises functions must be callables theta(x), got {f!r}")
+
+    @property
+    def n_rules(self) -> int:
+        return len(self.vertices)
+
+    def weights(self, X: np.ndarray) -> np.ndarray:
+        """w_k^1(theta_k(x)) at the rows of X: (N, p)."""
+        X = np.asarray(X, dtype=float)
+        cols = []
+        for f, (lo, hi) in zip(self.functions, self.bounds):
+            th = np.broadcast_to(np.asarray(f(X), dtype=float), X.shape[:-1])
+            cols.append(np.clip((th - lo) / (hi - lo), 0.0, 1.0))
+        return np.stack(cols, -1) if cols else np.ones(X.shape[:-1] + (0,))
+
+    def memberships(self, X: np.ndarray) -> np.ndarray:
+        """h(x) at the rows of X: (N, r)."""
+        W = self.weights(X)
+        H = np.ones(W.shape[:-1] + (self.n_rules,))
+        for j, v in enumerate(self.vertices):
+            for k, b in enumerate(v):
+                H[..., j] *= W[..., k] if b else 1.0 - W[..., k]
+        return H
+
+    def check_against(self, memberships: Callable, X: np.ndarray, what: str = "the model's memberships") -> None:
+        """Raise ParameterError unless this structure gives ``memberships`` at the rows of X (to 1e-9)."""
+        got = np.asarray(memberships(X), dtype=float)
+        want = self.memberships(X)
+        if got.shape != want.shape or not np.allclose(got, want, rtol=0.0, atol=1e-9):
+            err = np.inf if got.shape != want.shape else float(np.max(np.abs(got - want)))
+            raise ParameterError(f"the premise structure recorded does not give {what}: they differ by {err:.3g} on "
+                                 f"the membership sample ({X.shape[0]} points); build the model without it (its "
+                                 "fuzzy Lyapunov certificates then stay conditional) or record the structure right")
