@@ -94,8 +94,28 @@ def scs_quadratic_margin(As) -> float:
     return float(t.value)
 
 
+def admissible_rates(phi, count: int = 40) -> np.ndarray:
+    """Rate vectors v with |v_k| <= phi_k and sum_k v_k = 0: vertices found by scipy's linprog on random
+    objectives (independent of the library's enumeration), and random convex mixtures of them."""
+    from scipy.optimize import linprog
+
+    phi = np.asarray(phi, dtype=float)
+    r = phi.shape[0]
+    rng = np.random.default_rng(3)
+    found = []
+    for _ in range(count):
+        res = linprog(rng.standard_normal(r), A_eq=np.ones((1, r)), b_eq=[0.0],
+                      bounds=list(zip(-phi, phi)), method="highs")
+        found.append(res.x)
+    V = np.unique(np.round(np.array(found), 12), axis=0)
+    mixes = rng.dirichlet(np.ones(len(V)), size=5) @ V
+    return np.concatenate([V, mixes])
+
+
 def own_recheck(ts, cert, grid: int = 12) -> None:
-    """Rebuild V' <= xi^T Q(h) xi at every h of a simplex grid from the certificate's matrices, in numpy."""
+    """Rebuild V' <= xi^T Q(h, hdot) xi at every h of a simplex grid from the certificate's matrices, in numpy:
+    with the slack form's bound sum_k phi_k (P_k + R), or (the vertex form) at admissible rates hdot
+    (:func:`admissible_rates`), sum_k hdot_k P_k."""
     fl = cert.bounds["fuzzy_lyapunov"]
     P, R = np.array(fl["P_k"]), np.array(fl["R"])
     M, N, phi = np.array(fl["M"]), np.array(fl["N"]), np.array(fl["membership_rate"])
@@ -104,8 +124,12 @@ def own_recheck(ts, cert, grid: int = 12) -> None:
     r = P.shape[0]
     for Pk in P:
         assert np.linalg.eigvalsh(Pk).min() > 0
-        assert np.linalg.eigvalsh(Pk + R).min() >= 0
-    Pphi = sum(phi[k] * (P[k] + R) for k in range(r))
+    if fl.get("rate_term", "slack") == "slack":
+        for Pk in P:
+            assert np.linalg.eigvalsh(Pk + R).min() >= 0
+        rate_mats = [sum(phi[k] * (P[k] + R) for k in range(r))]
+    else:
+        rate_mats = [np.einsum("k,kab->ab", v, P) for v in admissible_rates(phi)]
     Phi = np.asarray(cert.P, dtype=float)
     for Pk in P:
         assert np.linalg.eigvalsh(Phi - Pk).min() >= 0
@@ -117,8 +141,9 @@ def own_recheck(ts, cert, grid: int = 12) -> None:
         Kh = K[0] if K.shape[0] == 1 else np.einsum("j,jmn->mn", h, K)
         G = np.einsum("i,iab->ab", h, A) - np.einsum("i,iab->ab", h, B) @ Kh
         Ph = np.einsum("k,kab->ab", h, P)
-        Q = np.block([[Pphi - M @ G - G.T @ M.T, Ph + M - G.T @ N.T], [(Ph + M - G.T @ N.T).T, N + N.T]])
-        worst = max(worst, np.linalg.eigvalsh((Q + Q.T) / 2).max())
+        for S in rate_mats:
+            Q = np.block([[S - M @ G - G.T @ M.T, Ph + M - G.T @ N.T], [(Ph + M - G.T @ N.T).T, N + N.T]])
+            worst = max(worst, np.linalg.eigvalsh((Q + Q.T) / 2).max())
     assert worst < 0, f"Q(h) has eigenvalue {worst} >= 0 on the simplex grid"
 
 
@@ -485,3 +510,38 @@ def test_every_rendering_says_the_certificate_is_conditional():
     assert "**Verdict: conditionally certified**" in md
     quadratic = tsf.certify(tsf.TSModel.from_matrices([A1_THW], np.zeros((2, 1))), np.zeros((1, 2)))
     assert quadratic.verified and not quadratic.conditional and "conditionally" not in quadratic.to_markdown()
+
+
+# --- the rate term: vertices (default) or the slack R (issue 25, item 1) ------------------------------------
+def test_the_slack_form_stays_available_and_sound():
+    ts = thw_model()
+    cert = tsf.certify(ts, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5, rate_term="slack")
+    assert cert.verified and cert.bounds["fuzzy_lyapunov"]["rate_term"] == "slack"
+    own_recheck(ts, cert)
+    simulate_and_check(ts, cert, directions=3)
+
+
+@pytest.mark.parametrize("synthesis", [False, True])
+def test_the_vertex_form_certifies_at_least_what_the_slack_form_does(synthesis):
+    """The slack bound sum_k phi_k (P_k + R) dominates sum_k v_k P_k at every vertex v, so the largest phi of
+    the vertex form is never below the slack form's (on THW: about twice as large, 6.04 against 2.99)."""
+    ts = three_state_model() if synthesis else thw_model()
+
+    def phi_max(term):
+        if synthesis:
+            cert = tsf.synthesize(ts, lyapunov="fuzzy", membership_rate="max", rate_term=term).certificate
+        else:
+            cert = tsf.certify(ts, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate="max", rate_term=term)
+        assert cert.verified
+        return cert.bounds["fuzzy_lyapunov"]["phi_max"]
+
+    slack, vertices = phi_max("slack"), phi_max("vertices")
+    assert vertices >= slack * 1.5
+
+
+def test_a_bad_rate_term_is_refused():
+    with pytest.raises(ParameterError, match="rate_term"):
+        tsf.certify(thw_model(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5, rate_term="exact")
+    with pytest.raises(ParameterError, match="no polynomial form"):
+        tsf.certify(thw_model(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=0.5, rate_term="slack",
+                    lyapunov_degree=2)

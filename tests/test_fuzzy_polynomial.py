@@ -121,7 +121,7 @@ def test_max_rate_grows_with_the_degree_and_the_published_conditions_stay_below(
 
 def test_degree_one_vertices_contain_the_slack_form():
     """At g = 1 the vertex form checks the rate term exactly; the slack form bounds it, so it certifies less."""
-    slack = tsf.certify(thw(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=5.0)
+    slack = tsf.certify(thw(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=5.0, rate_term="slack")
     vertices = certify(5.0, 1, 0)
     assert not slack.verified and vertices.verified
     for sign in (1.0, -1.0):

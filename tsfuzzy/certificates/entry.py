@@ -44,6 +44,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
             membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
+            rate_term: str = "auto",
             norm_bounded: tuple | None = None, sampling_period: float | None = None,
             measured: ArrayLike | None = None, observer_gains: ArrayLike | None = None,
             premises: str | None = None) -> Certificate:
@@ -108,7 +109,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         ``cert.reasons`` which one binds and the largest value that is
         feasible (:mod:`tsfuzzy.certificates.families.pdc.diagnosis`; at most a few
         solves). The verdict never changes. False skips it.
-    lyapunov, membership_rate, lyapunov_degree : optional
+    lyapunov, membership_rate, lyapunov_degree, rate_term : optional
         ``lyapunov="fuzzy"`` with ``membership_rate=phi`` (a number, one per
         rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         assuming |dh_k/dt| <= phi_k on its level set (sampled, not proved;
@@ -118,7 +119,10 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         vertices of {|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}, and
         ``relaxation="polya"``, ``degree=d`` its Pólya degree
         (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial`;
-        analysis only).
+        analysis only). ``rate_term`` ("auto", "vertices", "slack"): the
+        published conditions' rate term at the vertices of its polytope
+        (exact) or bounded through a slack R; "auto" takes the vertices up to
+        16 of them.
         ``lyapunov="parameter-dependent"`` on a model with ``uncertainty``:
         V = x^T (sum_k alpha_k P_k) x for every *constant* parameter of the
         box, ``degree`` its Pólya degree in alpha, ``decay_rate`` as above
@@ -179,6 +183,7 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
                membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
+               rate_term: str = "auto",
                norm_bounded: tuple | None = None, sampling_period: float | None = None,
                measured: ArrayLike | None = None, premises: str | None = None,
                observer_gains: ArrayLike | None = None) -> Design:
@@ -272,6 +277,8 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
     membership_rate : float, array_like or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
         certificate (a number, one per rule, or "max").
+    rate_term : {"auto", "vertices", "slack"}
+        As :func:`certify` (with ``lyapunov="fuzzy"``).
     lyapunov_degree : None
         Refused for synthesis (the polynomial P(h) conditions are analysis
         only): synthesize with the default conditions, then :func:`certify`.

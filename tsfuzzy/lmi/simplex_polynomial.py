@@ -48,7 +48,8 @@ from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
-__all__ = ["FuzzyMatrix", "monomials", "multinomial", "linear", "times_simplex", "product", "derivative", "add", "scaled",
+__all__ = ["FuzzyMatrix", "monomials", "multinomial", "linear", "times_simplex", "product", "derivative", "add",
+           "scaled",
            "drop_vanishing", "hull", "term_count"]
 
 Poly = dict  # exponent tuple -> coefficient

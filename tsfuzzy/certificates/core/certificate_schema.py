@@ -109,7 +109,7 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "P_k": _MATRICES, "R": _MATRIX, "M": _MATRIX, "N": _MATRIX, "membership_rate": _VECTOR, "level": _NUMBER,
             "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
             "mu": _NUM_OR_NULL, "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"},
-            "reference": {"type": "string"}}, optional=_RATE_PROOF)},
+            "reference": {"type": "string"}}, optional=dict(_RATE_PROOF, rate_term={"enum": ["slack", "vertices"]}))},
                 "fuzzy Lyapunov function, assuming |dh_k/dt| <= membership_rate_k"),
         _strict({"fuzzy_lyapunov": _strict({  # V = x^T P(h) x, P(h) polynomial in h (fuzzy_lyapunov/polynomial.py)
             "P_k": _MATRICES, "exponents": {"type": "array", "items": _INTEGERS}, "hull": _MATRICES,

@@ -22,6 +22,7 @@ constant part (the sum of the G_ij, or of the A_i and B_i) summed first.
 
 from __future__ import annotations
 
+from itertools import product
 from typing import Any
 
 import numpy as np
@@ -29,7 +30,7 @@ import numpy as np
 from ....lmi.direct import sym
 from ....lmi.solvers import solve
 from ...core.search import record, refine, rule_scalings, widen
-from .lmis import FuzzySolution, recheck_fuzzy, triples
+from .lmis import FuzzySolution, rate_terms, rate_vertices, recheck_fuzzy, triples
 
 __all__ = ["search", "max_rate", "MUS", "VAR_MAX"]
 
@@ -60,6 +61,33 @@ def _groups(prob: dict) -> list:
     return out
 
 
+def _slack(prob: dict, P: list, n: int) -> tuple:
+    """The slack R of the slack form (a cvxpy variable), or 0 for the vertex form; and a new constraint list."""
+    import cvxpy as cp
+
+    if prob.get("vertices") is None:
+        return cp.Variable((n, n), symmetric=True, name="R"), []
+    return np.zeros((n, n)), []
+
+
+def _rate_variables(prob: dict, P: list, R, phi, n: int, cons: list) -> list:
+    """One symmetric variable per rate term of :func:`.lmis.rate_terms`, tied to it by an equality (each
+    LMI then refers to the variable, not to its sum: cvxpy compiles faster)."""
+    import cvxpy as cp
+
+    out = []
+    for _, S in rate_terms(P, R, phi, prob.get("vertices")):
+        V = cp.Variable((n, n), symmetric=True)
+        cons.append(V == S)
+        out.append(V)
+    return out
+
+
+def _value(slot, n: int) -> np.ndarray:
+    """A solved matrix, or 0 for the vertex form's absent slack."""
+    return np.zeros((n, n)) if slot is None or isinstance(slot, np.ndarray) else np.asarray(slot.value, dtype=float)
+
+
 def _psum(P, count):
     return sum(float(c) * P[k] for k, c in enumerate(count) if c)
 
@@ -77,21 +105,20 @@ def _analysis(prob: dict, sc, phi: np.ndarray) -> dict:
     n, r = prob["n"], prob["r"]
     A, B, K = _scaled(prob, sc)
     P = [cp.Variable((n, n), symmetric=True, name=f"P{k}") for k in range(r)]
-    R = cp.Variable((n, n), symmetric=True, name="R")
+    R, cons = _slack(prob, P, n)
     M = cp.Variable((n, n), name="M")
     N = cp.Variable((n, n), name="N")
-    Pphi = cp.Variable((n, n), symmetric=True, name="Pphi")  # one variable: each LMI refers to it, not its sum
     G = [[A[i] - B[i] @ K[0 if K.shape[0] == 1 else j] for j in range(r)] for i in range(r)]
     t = cp.Variable(name="t")
-    cons = []
-    for _, c, count, ij in _groups(prob):
-        Gs = sum((G[i][j] for i, j in ij[1:]), G[ij[0][0]][ij[0][1]])  # no int 0 start: a matrix sum
-        MG = M @ Gs
-        off = _psum(P, count) + c * M - Gs.T @ N.T
-        Q = cp.bmat([[c * Pphi - MG - MG.T, off], [off.T, c * (N + N.T)]])
-        cons.append(sym(Q) << -t * np.eye(2 * n))
-    cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
-    cons += [Pk >> t * np.eye(n) for Pk in P] + [sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    for S in _rate_variables(prob, P, R, phi, n, cons):
+        for _, c, count, ij in _groups(prob):
+            Gs = sum((G[i][j] for i, j in ij[1:]), G[ij[0][0]][ij[0][1]])  # no int 0 start: a matrix sum
+            MG = M @ Gs
+            off = _psum(P, count) + c * M - Gs.T @ N.T
+            Q = cp.bmat([[c * S - MG - MG.T, off], [off.T, c * (N + N.T)]])
+            cons.append(sym(Q) << -t * np.eye(2 * n))
+    cons += [Pk >> t * np.eye(n) for Pk in P]
+    cons += [sym(Pk + R) >> t * np.eye(n) for Pk in P] if prob.get("vertices") is None else []
     cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(M) <= VAR_MAX, cp.abs(N) <= VAR_MAX, t <= 1]
     return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, M=M, N=N, t=t, phi=np.asarray(phi, float),
                 sc=sc, mu=None)
@@ -104,22 +131,21 @@ def _synthesis(prob: dict, sc, phi: np.ndarray, mu: float) -> dict:
     n, m, r = prob["n"], prob["m"], prob["r"]
     A, B, _ = _scaled(prob, sc)
     P = [cp.Variable((n, n), symmetric=True, name=f"Pt{k}") for k in range(r)]
-    R = cp.Variable((n, n), symmetric=True, name="Rt")
+    R, cons = _slack(prob, P, n)
     Y = cp.Variable((n, n), name="Y")
     Z = [cp.Variable((m, n), name=f"Z{j}") for j in range(1 if prob["common"] else r)]
-    Pphi = cp.Variable((n, n), symmetric=True, name="Pphi")  # one variable: each LMI refers to it, not its sum
     t = cp.Variable(name="t")
-    cons = []
-    for _, c, count, ij in _groups(prob):
-        Bz = np.zeros((len(Z), n, m))
-        for i, j in ij:
-            Bz[0 if len(Z) == 1 else j] += B[i]
-        GY = sum(A[i] for i, _ in ij) @ Y - sum(Bz[j] @ Z[j] for j in range(len(Z)) if np.any(Bz[j]))
-        off = _psum(P, count) - c * Y + mu * GY.T
-        Q = cp.bmat([[c * Pphi + GY + GY.T, off], [off.T, -c * mu * (Y + Y.T)]])
-        cons.append(sym(Q) << -t * np.eye(2 * n))
-    cons += [Pphi == sum(float(phi[k]) * (P[k] + R) for k in range(r))]
-    cons += [Pk >> t * np.eye(n) for Pk in P] + [sym(Pk + R) >> t * np.eye(n) for Pk in P]
+    for S in _rate_variables(prob, P, R, phi, n, cons):
+        for _, c, count, ij in _groups(prob):
+            Bz = np.zeros((len(Z), n, m))
+            for i, j in ij:
+                Bz[0 if len(Z) == 1 else j] += B[i]
+            GY = sum(A[i] for i, _ in ij) @ Y - sum(Bz[j] @ Z[j] for j in range(len(Z)) if np.any(Bz[j]))
+            off = _psum(P, count) - c * Y + mu * GY.T
+            Q = cp.bmat([[c * S + GY + GY.T, off], [off.T, -c * mu * (Y + Y.T)]])
+            cons.append(sym(Q) << -t * np.eye(2 * n))
+    cons += [Pk >> t * np.eye(n) for Pk in P]
+    cons += [sym(Pk + R) >> t * np.eye(n) for Pk in P] if prob.get("vertices") is None else []
     cons += [Pk << np.eye(n) for Pk in P] + [cp.abs(Y) <= VAR_MAX, t <= 1]
     cons += [cp.abs(Zj) <= VAR_MAX for Zj in Z]
     return dict(problem=cp.Problem(cp.Maximize(t), cons), P=P, R=R, Y=Y, Z=Z, t=t, phi=np.asarray(phi, float),
@@ -135,7 +161,8 @@ def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
     A, B, K = _scaled(prob, sc)
     synthesis = mu is not None
     nz = (1 if prob["common"] else r) if synthesis else 0
-    names = ["P%d" % k for k in range(r)] + ["R"]
+    slack = prob.get("vertices") is None
+    names = ["P%d" % k for k in range(r)] + (["R"] if slack else [])
     specs = [VarSpec(v, (n, n), True) for v in names]
     free = ["Y"] if synthesis else ["M", "N"]
     specs += [VarSpec(v, (n, n)) for v in free] + [VarSpec("Z%d" % j, (m, n)) for j in range(nz)]
@@ -144,10 +171,10 @@ def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
     I_n, I2 = np.eye(n), np.eye(2 * n)
 
     def psd(v):
-        P, R, t = [v["P%d" % k] for k in range(r)], v["R"], v["t"]
-        Pphi = sum(float(phi[k]) * (P[k] + R) for k in range(r))
+        P, t = [v["P%d" % k] for k in range(r)], v["t"]
+        R = v["R"] if slack else 0.0 * P[0]
         out = []
-        for _, c, count, ij in groups:
+        for (_, Pphi), (_, c, count, ij) in product(rate_terms(P, R, phi, prob.get("vertices")), groups):
             Ps = sum(float(w) * P[k] for k, w in enumerate(count) if w)
             if synthesis:
                 Y, Z = v["Y"], [v["Z%d" % j] for j in range(nz)]
@@ -163,7 +190,7 @@ def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
                 off = Ps + c * M - transpose(Gs) @ transpose(N)
                 Q = bmat_any([[c * Pphi - MG - transpose(MG), off], [transpose(off), c * (N + transpose(N))]])
             out.append(-(Q + transpose(Q)) / 2 - t * I2)
-        out += [Pk - t * I_n for Pk in P] + [Pk + R - t * I_n for Pk in P] + [I_n - Pk for Pk in P]
+        out += [Pk - t * I_n for Pk in P] + ([Pk + R - t * I_n for Pk in P] if slack else []) + [I_n - Pk for Pk in P]
         for name in free + ["Z%d" % j for j in range(nz)]:
             X = v[name]
             rows, cols = X.shape[-2], X.shape[-1]
@@ -173,7 +200,7 @@ def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
 
     slots = {sp.name: Slot() for sp in specs}
     return dict(direct=(specs, psd, lambda v: -v["t"].reshape(-1)), slots=slots,
-                P=[slots["P%d" % k] for k in range(r)], R=slots["R"], t=slots["t"],
+                P=[slots["P%d" % k] for k in range(r)], R=slots.get("R"), t=slots["t"],
                 Y=slots.get("Y"), Z=[slots["Z%d" % j] for j in range(nz)], M=slots.get("M"), N=slots.get("N"),
                 phi=np.asarray(phi, float), mu=mu, sc=sc)
 
@@ -194,6 +221,7 @@ def _solve(prob: dict, built: dict):
 def _user(prob: dict, b: dict) -> FuzzySolution:
     """The solved point in user coordinates (see the module notes); LinAlgError when Y is singular."""
     d, s = b["sc"].state, b["sc"].input
+    n = prob["n"]
     Di = 1.0 / d
     back = lambda S: np.asarray(S, dtype=float) * Di[:, None] * Di[None, :]  # noqa: E731
     phi = np.asarray(b["phi"], dtype=float)
@@ -202,17 +230,18 @@ def _user(prob: dict, b: dict) -> FuzzySolution:
         Yi = np.linalg.inv(Y)
         mu = float(b["mu"])
         Pk = [sym(Yi.T @ np.asarray(P.value, dtype=float) @ Yi) for P in b["P"]]
-        R = sym(Yi.T @ np.asarray(b["R"].value, dtype=float) @ Yi)
+        R = sym(Yi.T @ _value(b["R"], n) @ Yi)
         M, N = -Yi.T, -mu * Yi.T
         Kt = np.array([np.asarray(Z.value, dtype=float) @ Yi for Z in b["Z"]])
         K = Kt * s[None, :, None] * Di[None, None, :]
     else:
         mu = None
         Pk = [sym(np.asarray(P.value, dtype=float)) for P in b["P"]]
-        R, M, N = sym(np.asarray(b["R"].value, dtype=float)), b["M"].value, b["N"].value
+        R, M, N = sym(_value(b["R"], n)), b["M"].value, b["N"].value
         K = prob["K"]
     return FuzzySolution(P=np.array([sym(back(P)) for P in Pk]), R=sym(back(R)), M=back(M), N=back(N),
-                         K=np.asarray(K, dtype=float), phi=phi, mu=mu, t=float(b["t"].value))
+                         K=np.asarray(K, dtype=float), phi=phi, mu=mu, t=float(b["t"].value),
+                         vertices=prob.get("vertices"))
 
 
 def _scalings(prob: dict) -> list:
@@ -248,6 +277,7 @@ def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
     out: dict[str, Any] = {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0,
                            "infeasible": 0, "solves": 0}
     synthesis = prob["K"] is None
+    prob = dict(prob, vertices=rate_vertices(phi) if prob.get("rate_term") == "vertices" else None)
     for sc in _scalings(prob):
         for mu in (MUS if synthesis else (None,)):
             if prob["solver"] == "CLARABEL":  # compiled directly: cvxpy's compile is 20-100x the solve here

@@ -13,7 +13,8 @@ from .fuzzy_lyapunov import REFERENCE, certify_fuzzy, synthesize_fuzzy
 
 __all__ = ["FAMILY"]
 
-_OPTIONS = ("membership_rate", "solver", "tolerance", "scale", "lyapunov_degree", "relaxation", "degree")
+_OPTIONS = ("membership_rate", "solver", "tolerance", "scale", "lyapunov_degree", "relaxation", "degree",
+            "rate_term")
 
 
 def _options(req: Request) -> dict:

@@ -197,11 +197,18 @@ def _record(sol) -> tuple[dict, str, str, str]:
                 f"conditions: {sol.form.label} ({len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, "
                 "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)",
                 "P_k the hull matrices of P(h), so that P(h) lies in their convex hull")
-    note = "conditions: Tanaka, Hori & Wang 2003 with the slack R and Finsler multipliers M, N (Mozelli et al. 2009)"
+    if sol.vertices is None:
+        note = ("conditions: Tanaka, Hori & Wang 2003 with the slack R and Finsler multipliers M, N (Mozelli et "
+                "al. 2009); the rate term bounded by sum_k phi_k (P_k + R)")
+    else:
+        note = (f"conditions: Tanaka, Hori & Wang 2003 with the Finsler multipliers M, N (Mozelli et al. 2009), the "
+                f"rate term checked exactly at the {len(sol.vertices)} vertices of {{|dh_k/dt| <= phi_k, sum_k "
+                "dh_k/dt = 0}} (no slack: the term is linear in dh/dt)")
     if sol.mu is not None:
         note += f"; synthesis: M = -Y^-T, N = mu M with mu = {sol.mu:.3g} (line search)"
     return ({"P_k": sol.P.tolist(), "R": sol.R.tolist(), "M": np.asarray(sol.M).tolist(),
-             "N": np.asarray(sol.N).tolist(), "mu": sol.mu},
+             "N": np.asarray(sol.N).tolist(), "mu": sol.mu,
+             "rate_term": "slack" if sol.vertices is None else "vertices"},
             "x^T (sum_k h_k(x) P_k) x", note, "")
 
 
@@ -266,7 +273,8 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
         fl["rate_proof"] = {"status": "proved", "bound": np.asarray(rg["proof"].bound).tolist(),
                             "boxes": int(rg["proof"].boxes), "method": "interval arithmetic and bisection over "
                             "boxes covering Omega_c (rate_proof.py)"}
-    cert = Certificate(verified=True, status="certified" if proved else CONDITIONAL, reasons=tuple(notes), solver_status=res["solver_status"],
+    cert = Certificate(verified=True, status="certified" if proved else CONDITIONAL, reasons=tuple(notes),
+                       solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
                        region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl},
@@ -298,9 +306,32 @@ def _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis: bool):
     return PolynomialForm(lyapunov_degree, degree if rel == "polya" else 0)
 
 
+#: rate_term="auto" takes the vertex form up to this many vertices of the rate polytope (its LMIs are that
+#: many times the slack form's), the slack form beyond
+AUTO_VERTICES = 16
+
+
+def _rate_term(ts, rate_term, phi, form) -> str:
+    """"vertices" or "slack" (see :func:`.lmis.rate_terms`) for the option ``rate_term``."""
+    from ....exceptions import ParameterError
+
+    if not isinstance(rate_term, str) or rate_term.lower() not in ("auto", "vertices", "slack"):
+        raise ParameterError(f'rate_term must be "auto" (the default), "vertices" or "slack", got {rate_term!r}')
+    choice = rate_term.lower()
+    if form is not None:
+        if choice == "slack":
+            raise ParameterError('rate_term="slack" has no polynomial form: lyapunov_degree=g checks the rate term '
+                                 'at its vertices; leave rate_term at "auto"')
+        return "vertices"
+    if choice != "auto":
+        return choice
+    rates = np.ones(ts.n_rules) if isinstance(phi, str) else phi
+    return "vertices" if len(rate_vertices(rates)) <= AUTO_VERTICES else "slack"
+
+
 def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                       scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                      degree: int = 1):
+                      degree: int = 1, rate_term: str = "auto"):
     """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or None)."""
     from ...core.arguments import check_arguments
     from ...core.common import base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
@@ -309,6 +340,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     ts = check_fuzzy_model(ts)
     phi = check_membership_rate(ts, membership_rate)
     form = _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
+    term = _rate_term(ts, rate_term, phi, form)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
     K = None if synthesis else check_gains(ts, gains)
     setup = setup_for(ts, K, "wtg1996", 1)
@@ -321,7 +353,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
-    prob = _problem(ts, K, setup, args)
+    prob = dict(_problem(ts, K, setup, args), rate_term=term)
     search_at = (lambda p, rates, tol: search(p, rates, tol)) if form is None else \
         (lambda p, rates, tol: search_polynomial(p, rates, tol, form))
     rate_max = None
@@ -358,7 +390,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
 
 def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                   scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                  degree: int = 1) -> Certificate:
+                  degree: int = 1, rate_term: str = "auto") -> Certificate:
     """A fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x of the PDC loop with these gains.
 
     Parameters
@@ -382,6 +414,12 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     relaxation, degree
         With ``lyapunov_degree``: ``relaxation="polya"`` and ``degree=d``
         apply Pólya's test of degree d (default d = 0).
+    rate_term : {"auto", "vertices", "slack"}
+        How the published conditions take sum_k (dh_k/dt) P_k: at the
+        vertices of its polytope (exact; never certifies less), or bounded by
+        sum_k phi_k (P_k + R) with a slack R (fewer LMIs). "auto": the vertices
+        up to :data:`AUTO_VERTICES` of them (2 for two rules, 6 for three or
+        four, 70 for eight), the slack beyond.
 
     Returns
     -------
@@ -411,12 +449,13 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     """
     cert, _ = fuzzy_certificate(ts, gains, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree)
+                                degree=degree, rate_term=rate_term)
     return cert
 
 
 def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
-                     lyapunov_degree: int | None = None, relaxation: str = "wtg1996", degree: int = 1):
+                     lyapunov_degree: int | None = None, relaxation: str = "wtg1996", degree: int = 1,
+                     rate_term: str = "auto"):
     """PDC gains with a fuzzy Lyapunov certificate (variables Pt_k, Rt, Y, Z_j; K_j = Z_j Y^-1).
 
     Parameters are those of :func:`certify_fuzzy` (without ``gains``);
@@ -434,5 +473,5 @@ def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance
 
     cert, K = fuzzy_certificate(ts, None, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree)
+                                degree=degree, rate_term=rate_term)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

@@ -7,6 +7,7 @@ the blocks Q_kij of each condition and :func:`recheck_fuzzy`.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,12 +18,13 @@ from ....exceptions import ParameterError, ShapeError
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
-           "triples"]
+           "rate_terms", "rate_vertices", "triples"]
 
 
 @dataclass(frozen=True, eq=False)
 class FuzzySolution:
-    """A solved point in user coordinates: P_k (r, n, n), R, M, N, the gains K_j, the rates phi, mu, t."""
+    """A solved point in user coordinates: P_k (r, n, n), R, M, N, the gains K_j, the rates phi, mu, t (and the
+    rate vertices of the vertex form, whose R is 0)."""
 
     P: np.ndarray
     R: np.ndarray
@@ -32,6 +34,7 @@ class FuzzySolution:
     phi: np.ndarray
     mu: float | None
     t: float | None
+    vertices: np.ndarray | None = None  # the rate polytope's vertices (the vertex form), None: the slack form R
 
 
 def check_membership_rate(ts, membership_rate):
@@ -109,24 +112,64 @@ def check_fuzzy_model(ts):
 
 
 # --- the numpy re-check, user coordinates, analysis form ------------------------------------------------
-def fuzzy_blocks(A, B, sol: FuzzySolution, mag: bool = False):
-    """Q(k, i, j) of the module notes in numpy (``mag``: entrywise magnitudes of its terms)."""
+def rate_vertices(phi) -> np.ndarray:
+    """(V, r) the vertices of {v : |v_k| <= phi_k, sum_k v_k = 0}.
+
+    A vertex has r - 1 of its entries at +-phi_k; the remaining one, -(their
+    sum), must lie in [-phi_f, phi_f]. Every such point is listed once.
+    """
+    phi = np.asarray(phi, dtype=float)
+    r = phi.shape[0]
+    out: list[np.ndarray] = []
+    for f in range(r):
+        others = [k for k in range(r) if k != f]
+        for signs in itertools.product((1.0, -1.0), repeat=r - 1):
+            v = np.zeros(r)
+            v[others] = np.asarray(signs) * phi[others]
+            v[f] = -v[others].sum()
+            if abs(v[f]) <= phi[f] * (1 + 1e-12) and not any(np.allclose(v, w, rtol=0, atol=1e-12 * phi.max())
+                                                              for w in out):
+                out.append(v)
+    return np.array(out)
+
+
+def rate_terms(P, R, phi, vertices) -> list:
+    """[(label suffix, S)]: what stands for sum_k (dh_k/dt) P_k in the conditions.
+
+    The slack form (``vertices`` None): one S = sum_k phi_k (P_k + R), which
+    bounds the term when P_k + R >= 0 (Tanaka, Hori & Wang 2003; Mozelli et
+    al. 2009). The vertex form: S_v = sum_k v_k P_k at every vertex v of
+    {|v_k| <= phi_k, sum_k v_k = 0}; the term is linear in dh/dt, so this is
+    exact, and it is implied by the slack form (S_v <= S), so it never
+    certifies less. ``P`` a sequence of matrices or expressions (any backend).
+    """
+    if vertices is None:
+        return [("", sum(float(phi[k]) * (P[k] + R) for k in range(len(P))))]
+    out = []
+    for v in np.asarray(vertices, dtype=float):
+        terms = [float(v[k]) * P[k] for k in range(len(P)) if v[k] != 0] or [0.0 * P[0]]  # one rule: v = 0
+        tag = ", ".join(f"{x:.4g}" for x in v)
+        out.append((f" at rate vertex ({tag})", sum(terms[1:], terms[0])))
+    return out
+
+
+def fuzzy_blocks(A, B, sol: FuzzySolution, S, mag: bool = False):
+    """Q(k, i, j) of the module notes in numpy with the rate term ``S`` (``mag``: magnitudes of its terms)."""
     K = sol.K
     def ab(v: Any) -> Any:
         return np.abs(v) if mag else v
 
-    P, R, M, N = ab(sol.P), ab(sol.R), ab(sol.M), ab(sol.N)
-    Pphi = sum(sol.phi[k] * (P[k] + R) for k in range(P.shape[0]))
+    P, M, N = ab(sol.P), ab(sol.M), ab(sol.N)
 
     def Q(k, i, j):
         Kj = K[0 if K.shape[0] == 1 else j]
         G = np.abs(A[i]) + np.abs(B[i]) @ np.abs(Kj) if mag else A[i] - B[i] @ Kj
         MG = M @ G
         if mag:
-            top = np.block([[Pphi + MG + MG.T, P[k] + M + G.T @ N.T], [(P[k] + M + G.T @ N.T).T, N + N.T]])
+            top = np.block([[S + MG + MG.T, P[k] + M + G.T @ N.T], [(P[k] + M + G.T @ N.T).T, N + N.T]])
         else:
             off = P[k] + M - G.T @ N.T
-            top = np.block([[Pphi - MG - MG.T, off], [off.T, N + N.T]])
+            top = np.block([[S - MG - MG.T, off], [off.T, N + N.T]])
         return (top + top.T) / 2
 
     return Q
@@ -155,14 +198,14 @@ def triples(r: int, pairs, max_active: int) -> list:
     return out
 
 
-def _conditions(Q, r: int, pairs, max_active: int) -> list:
+def _conditions(Q, r: int, pairs, max_active: int, suffix: str = "") -> list:
     out = []
     for label, orders in triples(r, pairs, max_active):
         terms = [Q(k, i, j) for k, i, j in orders]
         total = terms[0]
         for T in terms[1:]:
             total = total + T
-        out.append((label, total))
+        out.append((label + suffix, total))
     return out
 
 
@@ -173,17 +216,23 @@ def recheck_fuzzy(prob: dict, sol: FuzzySolution, tolerance: float, state_scale=
     matrix's own (the solve's scaling; diag(d, d) on the 2n blocks).
     """
     A, B, r, n = prob["A"], prob["B"], prob["r"], prob["n"]
-    main = _conditions(fuzzy_blocks(A, B, sol), r, prob["pairs"], prob["max_active"])
-    mags = _conditions(fuzzy_blocks(A, B, sol, mag=True), r, prob["pairs"], prob["max_active"])
+    main, mags = [], []
+    slack = sol.vertices is None
+    absv = None if slack else np.abs(sol.vertices)
+    for (suffix, S), (_, Sm) in zip(rate_terms(sol.P, sol.R, sol.phi, sol.vertices),
+                                    rate_terms(np.abs(sol.P), np.abs(sol.R), sol.phi, absv)):
+        main += _conditions(fuzzy_blocks(A, B, sol, S), r, prob["pairs"], prob["max_active"], suffix)
+        mags += _conditions(fuzzy_blocks(A, B, sol, Sm, mag=True), r, prob["pairs"], prob["max_active"], suffix)
     errors = [rounding_error(M) for _, M in mags]
     d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
     ok, worst, rows = check_negative(main, tolerance, congruence=np.concatenate([d, d]), errors=errors)
     extra = []
     for k in range(r):
         extra.append((f"P_{k + 1} > 0", definiteness_margin(sol.P[k], d, rounding_error(sol.P[k]))))
-        S = sol.P[k] + sol.R
-        extra.append((f"P_{k + 1} + R > 0", definiteness_margin(
-            S, d, rounding_error(np.abs(sol.P[k]) + np.abs(sol.R)))))
+        if slack:
+            S = sol.P[k] + sol.R
+            extra.append((f"P_{k + 1} + R > 0", definiteness_margin(
+                S, d, rounding_error(np.abs(sol.P[k]) + np.abs(sol.R)))))
     worst = min([worst] + [m for _, m in extra])
     ok = bool(ok and all(m >= tolerance for _, m in extra) and np.all(sol.phi > 0))
     return ok, float(worst), extra + list(rows)

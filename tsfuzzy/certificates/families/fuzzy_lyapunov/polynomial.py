@@ -63,6 +63,7 @@ from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....lmi.direct import VarSpec, sym, transpose
 from ...core.search import record, rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
+from .lmis import rate_vertices
 
 __all__ = ["PolynomialForm", "PolynomialSolution", "rate_vertices", "closed_loop", "conditions",
            "recheck_polynomial", "search_polynomial", "MAX_CONDITIONS", "REFERENCE"]
@@ -106,27 +107,6 @@ class PolynomialSolution:
     form: PolynomialForm
 
 
-def rate_vertices(phi) -> np.ndarray:
-    """(V, r) the vertices of {v : |v_k| <= phi_k, sum_k v_k = 0}.
-
-    A vertex has r - 1 of its entries at +-phi_k; the remaining one, -(their
-    sum), must lie in [-phi_f, phi_f]. Every such point is listed once.
-    """
-    phi = np.asarray(phi, dtype=float)
-    r = phi.shape[0]
-    out: list[np.ndarray] = []
-    for f in range(r):
-        others = [k for k in range(r) if k != f]
-        for signs in itertools.product((1.0, -1.0), repeat=r - 1):
-            v = np.zeros(r)
-            v[others] = np.asarray(signs) * phi[others]
-            v[f] = -v[others].sum()
-            if abs(v[f]) <= phi[f] * (1 + 1e-12) and not any(np.allclose(v, w, rtol=0, atol=1e-12 * phi.max())
-                                                              for w in out):
-                out.append(v)
-    return np.array(out)
-
-
 def closed_loop(A, B, K, magnitude: bool = False) -> tuple[dict, int]:
     """G(h) as a simplex polynomial, and its degree: A(h) - B(h) K for one gain, else sum_ij h_i h_j G_ij.
 
@@ -160,7 +140,8 @@ def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, 
         rate = sp.add(*[sp.scaled(dP[k], float(v[k])) for k in range(r) if v[k] != 0 and dP[k]])
         L = sp.drop_vanishing(sp.times_simplex(sp.add(he, rate), form.polya), pairs, max_active)
         tag = "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
-        neg += [(f"V' at rate vertex {tag}, coefficient {a}", L[a] / sp.multinomial(a)) for a in sorted(L, reverse=True)]
+        neg += [(f"V' at rate vertex {tag}, coefficient {a}", L[a] / sp.multinomial(a))
+                for a in sorted(L, reverse=True)]
     Pd = sp.drop_vanishing(sp.times_simplex(P, form.polya), pairs, max_active)
     pos = [(f"P(h) hull matrix {a}", Pd[a] / sp.multinomial(a)) for a in sorted(Pd, reverse=True)]
     return neg, pos
