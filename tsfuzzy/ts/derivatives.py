@@ -24,11 +24,12 @@ Kearfott, M. J. Cloud, Introduction to Interval Analysis, SIAM 2009, ch. 6.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ..exceptions import NotEnclosableError
+from .enclosure import IntervalBox
 from .intervals import Interval, _coerce
 
 __all__ = ["Dual", "DualBox", "gradient_enclosure"]
@@ -106,7 +107,7 @@ class Dual:
     def _refuse(self, *_):
         raise NotEnclosableError("a comparison or branch on the state has no derivative on intervals")
 
-    __lt__ = __le__ = __gt__ = __ge__ = __bool__ = __float__ = _refuse  # type: ignore[assignment]
+    __lt__ = __le__ = __gt__ = __ge__ = __bool__ = __float__ = _refuse
 
     def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
         if method != "__call__" or kwargs:
@@ -122,7 +123,7 @@ class Dual:
         raise NotEnclosableError(f"numpy.{func.__name__} is not differentiated on intervals")
 
 
-def _unary(f: Callable[[Interval], Interval], slope: Callable[[Interval, Interval], Interval]):
+def _unary(f: Callable[[Interval], Any], slope: Callable[[Interval, Interval], Any]):
     def apply(a):
         if not isinstance(a, Dual):
             return f(_coerce(a))
@@ -187,31 +188,19 @@ _UFUNCS: dict[str, Callable] = {
 }
 
 
-class DualBox:
-    """The argument ``x`` of theta on a box, with gradients: ``x[..., k]`` is (X_k, e_k)."""
+class DualBox(IntervalBox):
+    """The argument ``x`` of theta on a box, with gradients: ``x[..., k]`` is the pair (X_k, e_k)."""
 
-    __slots__ = ("duals",)
+    __slots__ = ()
 
     def __init__(self, intervals: Sequence[Interval]):
         n = len(intervals)
         zero, one = Interval(0.0, 0.0), Interval(1.0, 1.0)
-        self.duals = tuple(Dual(I, tuple(one if j == k else zero for j in range(n))) for k, I in enumerate(intervals))
-
-    def __getitem__(self, key):
-        lead = isinstance(key, tuple) and len(key) == 2 and (key[0] is Ellipsis or key[0] == slice(None))
-        k = key[-1] if lead else key
-        if isinstance(k, (int, np.integer)) and not isinstance(k, bool):
-            return self.duals[int(k)]
-        raise NotEnclosableError(f"x[{key!r}] is not supported on a box of intervals: index a state as x[..., k]")
-
-    def __len__(self) -> int:
-        return len(self.duals)
-
-    def __array__(self, *args, **kwargs):
-        raise NotEnclosableError("np.asarray(x) of a box of intervals is not supported: index x[..., k] directly")
+        duals: list[Any] = [Dual(I, tuple(one if j == k else zero for j in range(n))) for k, I in enumerate(intervals)]
+        super().__init__(duals)
 
 
-def gradient_enclosure(func: Callable, lo: Sequence[float], hi: Sequence[float]) -> tuple[Interval, tuple]:
+def gradient_enclosure(func: Callable, lo: Any, hi: Any) -> tuple[Interval, tuple]:
     """(theta's interval, its gradient's intervals) over the box [lo, hi] (one entry per state).
 
     Raises

@@ -242,10 +242,11 @@ class TSModel:
                 raise ParameterError(f"premise_of needs one premise index per rule ({r}), memberships and an "
                                      "uncertainty box")
         if premise_form is not None:  # a record of the memberships' structure, checked, not trusted
-            if not isinstance(premise_form, AffinePremises) or memberships is None or premise_form.n_rules != r:
+            h = self._memberships  # as checked (and normalized, when asked)
+            if not isinstance(premise_form, AffinePremises) or h is None or premise_form.n_rules != r:
                 raise ParameterError(f"premise_form must be an AffinePremises with one vertex per rule ({r}), on a "
                                      f"model with memberships; got {premise_form!r}")
-            premise_form.check_against(self._memberships, membership_sample(self.state_names, region)[0])
+            premise_form.check_against(h, membership_sample(self.state_names, region)[0])
         self.premise_form = premise_form  # h as products of affine weights of theta(x) (ts/premises.py) or None
         self.uncertainty = uncertainty  # the parameter box the rules' vertices cover (ts/uncertainty.py)
         self.premise_of = premise_of  # rule -> its premise: rules of one premise share the PDC gain

@@ -82,8 +82,11 @@ def claim_sentence(cert: Any, units: Mapping[str, str] | None = None,
     fl = result_of(cert)
     if isinstance(fl, FuzzyLyapunov):  # conditional on the rates
         roa = cert.region_of_attraction or {}
-        return (f"**Claim:** conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
-                f"{fl.sample_points} points, not proved), with phi = {fl.membership_rate.tolist()}: every "
+        premise = (f"|dh_k/dt| <= phi_k holds on Omega_c (proved by interval arithmetic: |dh_k/dt| <= "
+                   f"{fmt_up(float(fl.proved_rate.max()))})" if fl.proved_rate is not None else
+                   f"conditionally certified: assuming |dh_k/dt| <= phi_k on Omega_c (sampled at "
+                   f"{fl.sample_points} points, not proved)")
+        return (f"**Claim:** {premise}, with phi = {fl.membership_rate.tolist()}: every "
                 f"trajectory that starts in x^T P x <= {fmt_down(fl.level)} stays in Omega_c = {{{_fuzzy_v(fl)} <= "
                 f"{fmt_down(fl.level)}}} and tends to 0; on that start set {on(roa.get('extents', {}))}.")
     roa = cert.region_of_attraction

@@ -32,7 +32,7 @@ from ....lmi.solvers import solve
 from ...core.search import record, refine, rule_scalings, widen
 from .lmis import FuzzySolution, rate_terms, rate_vertices, recheck_fuzzy, triples
 
-__all__ = ["search", "max_rate", "MUS", "VAR_MAX"]
+__all__ = ["search", "max_rate", "why_not", "MUS", "VAR_MAX"]
 
 #: the Finsler multipliers N = mu M of the synthesis, tried in turn (a line search, Mozelli et al. 2009)
 MUS = tuple(float(v) for v in np.logspace(-3, 1, 9))
@@ -287,21 +287,27 @@ def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
             out["solves"] += 1
             if _attempt(prob, built, tolerance, out) is not None:
                 return out
+    out["why"] = why_not(out, tolerance, (
+        f"the solver proved the fuzzy Lyapunov LMIs infeasible (solver: {out['solver_status']}) in every scaling"
+        + (" and for every multiplier mu tried" if synthesis else "")
+        + f", with P_k <= I and |entries| <= {VAR_MAX:g}: no V = x^T (sum_k h_k P_k) x of these conditions "
+        "exists for these rate bounds within those bounds"), "(with the normalization of the solve)")
+    return out
+
+
+def why_not(out: dict, tolerance: float, infeasible: str, form: str) -> str:
+    """The sentence a search that found no certified point ends with, from its log ``out``: ``infeasible``
+    when every solve was proved infeasible, else the margin, the re-check or the solver status."""
     best = out.get("best_t")
     if out["infeasible"] == out["solves"]:
-        out["why"] = (f"the solver proved the fuzzy Lyapunov LMIs infeasible (solver: {out['solver_status']}) in "
-                      "every scaling" + (" and for every multiplier mu tried" if synthesis else "")
-                      + f", with P_k <= I and |entries| <= {VAR_MAX:g}: no V = x^T (sum_k h_k P_k) x of these "
-                      "conditions exists for these rate bounds within those bounds")
-    elif best is not None and best <= 0:
-        out["why"] = (f"the largest strictness margin the solver found is t = {best:.3g} <= 0: the conditions are "
-                      "not strictly feasible for these rate bounds (with the normalization of the solve)")
-    elif out.get("last") is not None:
-        out["why"] = (f"every solved point failed the numpy re-check (worst margin {out['worst']:.3g} < tolerance "
-                      f"{tolerance:g}): numerically marginal, not certified")
-    else:
-        out["why"] = f"no solve gave a solution (last solver status: {out['solver_status']}); not proved infeasible"
-    return out
+        return infeasible
+    if best is not None and best <= 0:
+        return (f"the largest strictness margin the solver found is t = {best:.3g} <= 0 {form}: the conditions "
+                "are not strictly feasible for these rate bounds")
+    if out.get("last") is not None:
+        return (f"every solved point failed the numpy re-check (worst margin {out['worst']:.3g} < tolerance "
+                f"{tolerance:g}): numerically marginal, not certified")
+    return f"no solve gave a solution (last solver status: {out['solver_status']}); not proved infeasible"
 
 
 def max_rate(prob: dict, tolerance: float, *, lo: float = 1e-4, hi: float = 1e4, steps: int = 12,

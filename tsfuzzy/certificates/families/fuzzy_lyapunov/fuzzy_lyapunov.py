@@ -104,7 +104,8 @@ __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "reche
 
 
 REFERENCE = ("fuzzy Lyapunov function V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k: K. Tanaka, T. Hori, "
-             "H. O. Wang, IEEE Trans. Fuzzy Syst. 11(4), 2003; slack R and Finsler multipliers M, N: L. A. Mozelli, "
+             "H. O. Wang, IEEE Trans. Fuzzy Syst. 11(4), 2003; the rate term at the vertices of its polytope, or "
+             "bounded with a slack R; Finsler multipliers M, N: L. A. Mozelli, "
              "R. M. Palhares et al., Automatica 45(6), 2009; the triple sum sum_kij h_k h_i h_j Q_kij < 0 by its "
              "coefficients (each multiset's sum over orderings < 0; Polya degree 0, Sala & Arino 2007)")
 #: the name of the conditions in ``Certificate.relaxation`` (not one of the quadratic relaxations' registry)
@@ -142,11 +143,12 @@ def _region_claims(ts, sol) -> dict:
     c_region = region_level(ts, sol.P)
     lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region)
     P_hi, hi_margin = inner_matrix(sol.P)
-    out = dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
-               sampled_level=lv["level"], refuted=None)
+    out: dict = dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
+                     sampled_level=lv["level"], refuted=None)
     if getattr(ts, "premise_form", None) is None or not lv["ok"]:
         return out
-    proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"])
+    ratio = float(np.max(np.asarray(lv["max_rates"]) / sol.phi))
+    proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"], ratio)
     out.update(proof=proof, attempts=attempts)
     if proof is not None:
         out["level"] = proof.level
@@ -203,7 +205,7 @@ def _record(sol) -> tuple[dict, str, str, str]:
     else:
         note = (f"conditions: Tanaka, Hori & Wang 2003 with the Finsler multipliers M, N (Mozelli et al. 2009), the "
                 f"rate term checked exactly at the {len(sol.vertices)} vertices of {{|dh_k/dt| <= phi_k, sum_k "
-                "dh_k/dt = 0}} (no slack: the term is linear in dh/dt)")
+                "dh_k/dt = 0} (no slack: the term is linear in dh/dt)")
     if sol.mu is not None:
         note += f"; synthesis: M = -Y^-T, N = mu M with mu = {sol.mu:.3g} (line search)"
     return ({"P_k": sol.P.tolist(), "R": sol.R.tolist(), "M": np.asarray(sol.M).tolist(),

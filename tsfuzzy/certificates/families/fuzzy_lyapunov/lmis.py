@@ -216,9 +216,10 @@ def recheck_fuzzy(prob: dict, sol: FuzzySolution, tolerance: float, state_scale=
     matrix's own (the solve's scaling; diag(d, d) on the 2n blocks).
     """
     A, B, r, n = prob["A"], prob["B"], prob["r"], prob["n"]
-    main, mags = [], []
+    main: list = []
+    mags: list = []
     slack = sol.vertices is None
-    absv = None if slack else np.abs(sol.vertices)
+    absv = None if sol.vertices is None else np.abs(sol.vertices)
     for (suffix, S), (_, Sm) in zip(rate_terms(sol.P, sol.R, sol.phi, sol.vertices),
                                     rate_terms(np.abs(sol.P), np.abs(sol.R), sol.phi, absv)):
         main += _conditions(fuzzy_blocks(A, B, sol, S), r, prob["pairs"], prob["max_active"], suffix)

@@ -63,6 +63,7 @@ from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....lmi.direct import VarSpec, sym, transpose
 from ...core.search import record, rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
+from .build import why_not
 from .lmis import rate_vertices
 
 __all__ = ["PolynomialForm", "PolynomialSolution", "rate_vertices", "closed_loop", "conditions",
@@ -272,17 +273,8 @@ def search_polynomial(prob: dict, phi: np.ndarray, tolerance: float, form: Polyn
         if passed:
             out["found"] = dict(solution=sol, worst=worst, rows=rows, scaling=sc)
             return out
-    best = out.get("best_t")
-    if out["infeasible"] == out["solves"]:
-        out["why"] = (f"the solver proved the polynomial fuzzy Lyapunov LMIs ({form.label}) infeasible (solver: "
-                      f"{out['solver_status']}) in every scaling: no V = x^T P(h) x of this degree satisfies them "
-                      "for these rate bounds (a larger lyapunov_degree or Pólya degree may)")
-    elif best is not None and best <= 0:
-        out["why"] = (f"the largest strictness margin the solver found is t = {best:.3g} <= 0 ({form.label}): "
-                      "the conditions are not strictly feasible for these rate bounds")
-    elif out.get("last") is not None:
-        out["why"] = (f"every solved point failed the numpy re-check (worst margin {out['worst']:.3g} < tolerance "
-                      f"{tolerance:g}): numerically marginal, not certified")
-    else:
-        out["why"] = f"no solve gave a solution (last solver status: {out['solver_status']}); not proved infeasible"
+    out["why"] = why_not(out, tolerance, (
+        f"the solver proved the polynomial fuzzy Lyapunov LMIs ({form.label}) infeasible (solver: "
+        f"{out['solver_status']}) in every scaling: no V = x^T P(h) x of this degree satisfies them for these rate "
+        "bounds (a larger lyapunov_degree or Pólya degree may)"), f"({form.label})")
     return out

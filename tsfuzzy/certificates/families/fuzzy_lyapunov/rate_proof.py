@@ -218,16 +218,27 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
 
 #: the levels tried, as fractions of the sampled level, until one is proved
 LEVEL_FRACTIONS = (1.0, 0.8, 0.6, 0.4, 0.2, 0.05)
-#: boxes per level tried
-BOXES_PER_LEVEL = 3000
+#: boxes per level tried, and in all
+BOXES_PER_LEVEL = 1500
+BOXES_IN_ALL = 5000
+#: a sampled rate this close to phi (as a fraction) skips the sampled level itself: the enclosure, which
+#: overestimates, cannot prove a bound the sample nearly reaches
+TIGHT_SAMPLE = 0.97
 
 
-def proved_level(ts, P, K, phi, sampled_level: float) -> tuple[RateProof | None, list[RateProof]]:
+def proved_level(ts, P, K, phi, sampled_level: float, sampled_ratio: float = 0.0) -> tuple[RateProof | None, list]:
     """The first level of :data:`LEVEL_FRACTIONS` x ``sampled_level`` whose rate bound is proved, and every
-    attempt (in order): (the proof or None, attempts)."""
-    attempts = []
+    attempt (in order): (the proof or None, attempts). ``sampled_ratio``: the sample's max of
+    |dh_k/dt| / phi_k at the sampled level (:data:`TIGHT_SAMPLE`)."""
+    attempts: list[RateProof] = []
+    left = BOXES_IN_ALL
     for frac in LEVEL_FRACTIONS:
-        res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=BOXES_PER_LEVEL)
+        if frac == 1.0 and sampled_ratio > TIGHT_SAMPLE:
+            continue
+        if left <= 0:
+            break
+        res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=min(BOXES_PER_LEVEL, left))
+        left -= res.boxes
         attempts.append(res)
         if res.status == "proved":
             return res, attempts
