@@ -122,7 +122,8 @@ def test_a_wrong_structure_is_refused():
                                   region={"x1": (-1.0, 1.0), "x2": (-1.0, 1.0)}, premise_form=form)
 
 
-@pytest.mark.parametrize("bounds, vertices", [(((1.0, 1.0),), ((1,), (0,))), (((-1.0, 1.0),), ((2,), (0,)))])
+@pytest.mark.parametrize("bounds, vertices", [(((1.0, 1.0),), ((1,), (0,))), (((-1.0, 1.0),), ((2,), (0,))),
+                                              (((-1.0, 1.0),), ((1,),)), (((-1.0, 1.0),), ((1,), (1,)))])
 def test_bad_structures_are_refused(bounds, vertices):
     with pytest.raises(ParameterError):
         tsf.AffinePremises(("s",), (np.sin,), bounds, vertices)
@@ -156,3 +157,40 @@ def test_gradient_enclosure_holds_central_differences(k):
 def test_a_branch_has_no_interval_derivative():
     with pytest.raises(NotEnclosableError):
         gradient_enclosure(lambda x: abs(x[..., 0]), [-1.0, 0.0], [1.0, 1.0])
+
+
+def test_the_recorded_structure_is_what_the_model_evaluates():
+    """A callable that agrees with its recorded structure on the membership sample but not between (a bump of
+    width 1e-9 off the sample): the model evaluates the structure, so the proof is about the h it uses."""
+    form = tsf.AffinePremises(("sin(x1)",), (lambda x: np.sin(x[..., 0]),), ((-1.0, 1.0),), ((1,), (0,)))
+    spot = 0.123456789
+
+    def h(x):
+        x = np.asarray(x, dtype=float)
+        s = np.sin(x[..., 0]) + 0.5 * np.exp(-((x[..., 0] - spot) / 1e-9) ** 2)
+        w = np.clip((s + 1) / 2, 0.0, 1.0)
+        return np.stack([w, 1 - w], -1)
+
+    ts = tsf.TSModel.from_matrices([A1, A2], np.zeros((2, 1)), memberships=h,
+                                   region={"x1": (-1.0, 1.0), "x2": (-1.0, 1.0)}, premise_form=form)
+    x = np.array([[spot, 0.0]])
+    assert abs(h(x)[0, 0] - form.memberships(x)[0, 0]) > 0.2  # the callable has the bump there
+    assert np.allclose(ts.memberships(x), form.memberships(x))  # the model does not
+
+
+def test_a_model_over_a_parameter_box_is_refused():
+    """Its memberships stand in for unknown parameter weights, whose rates no membership_rate bounds."""
+    def build(p):
+        return tsf.TSModel.from_matrices([A1 + p["a"] * np.eye(2), A2], np.zeros((2, 1)),
+                                         memberships=thw2003_model().memberships,
+                                         region={"x1": (-1.0, 1.0), "x2": (-1.0, 1.0)})
+
+    ts = tsf.uncertain_model(build, tsf.ParameterBox.of({"a": (-0.3, 0.3)}, {"a": 0.0}))
+    with pytest.raises(ParameterError, match="parameter box"):
+        tsf.certify(ts, np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=1.0)
+
+
+def test_a_constant_power_of_the_state_is_differentiated():
+    value, grad = gradient_enclosure(lambda x: 2.0 ** x[..., 0], [0.0, 0.0], [1.0, 1.0])
+    assert value.lo <= 1.0 and value.hi >= 2.0
+    assert grad[0].lo <= np.log(2.0) and grad[0].hi >= 2 * np.log(2.0)

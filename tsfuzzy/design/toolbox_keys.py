@@ -32,7 +32,10 @@ it refuses, by name, every key these designs would not use:
   gain, a fuzzy Lyapunov function or parameter uncertainty;
 * ``lyapunov = "fuzzy"`` with ``membership_rate = phi`` (a number > 0, one
   per rule, or ``"max"``): a fuzzy (membership-dependent) Lyapunov function
-  V = x^T (sum_k h_k P_k) x, conditional on |dh_k/dt| <= phi_k
+  V = x^T (sum_k h_k P_k) x where |dh_k/dt| <= phi_k (proved by interval
+  arithmetic when the model records its memberships' structure, as sector
+  and factory literature models do; sampled, and the verdict conditional,
+  otherwise; the rate term at its vertices)
   (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). In ``[gains]`` with
   ``method = "synthesis"`` (relaxation ``"wtg1996"``; no decay rate, bounds,
   x0, saturation or L2 gain: the fuzzy LMIs are not combined with them), or

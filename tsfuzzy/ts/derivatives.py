@@ -97,6 +97,12 @@ class Dual:
             return Dual._of(1.0, len(self.grad))
         return self._chain(self.value ** p, (self.value ** (p - 1.0)) * p if p != 1.0 else Interval(1.0, 1.0))
 
+    def __rpow__(self, base):
+        b = _coerce(base)
+        if b.lo <= 0:
+            raise NotEnclosableError(f"c ** x needs c > 0, got c in [{b.lo:.6g}, {b.hi:.6g}]")
+        return np.exp(self * np.log(b))
+
     def __abs__(self):
         if self.value.lo > 0:
             return self
@@ -172,7 +178,8 @@ _UFUNCS: dict[str, Callable] = {
     "add": _binary("add"), "subtract": _binary("subtract"), "multiply": _binary("multiply"),
     "true_divide": _binary("divide"), "divide": _binary("divide"),
     "negative": lambda a: -a, "positive": lambda a: a,
-    "power": lambda a, p: a ** p, "square": lambda a: a ** 2, "reciprocal": lambda a: 1.0 / a,
+    "power": lambda a, p: a ** p if isinstance(a, Dual) else p.__rpow__(a),
+    "square": lambda a: a ** 2, "reciprocal": lambda a: 1.0 / a,
     "absolute": lambda a: abs(a),
     "sin": _unary(np.sin, lambda u, v: np.cos(u)),
     "cos": _unary(np.cos, lambda u, v: -np.sin(u)),

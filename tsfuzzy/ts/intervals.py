@@ -46,7 +46,7 @@ from flint import arb
 
 from ..exceptions import NotEnclosableError
 
-__all__ = ["Interval", "SUPPORTED_OPERATIONS"]
+__all__ = ["Interval", "SUPPORTED_OPERATIONS", "DomainError"]
 
 _INF = math.inf
 _PI = arb.pi()
@@ -59,6 +59,10 @@ class _DomainError(NotEnclosableError):
 
     It may be an overestimate of a large box, so :func:`enclose` bisects and retries.
     """
+
+
+#: the public name of an operation outside its domain on an interval (a divisor holding 0, sqrt below 0, ...)
+DomainError = _DomainError
 
 
 def _dn(v: float) -> float:

@@ -143,8 +143,9 @@ class TSModel:
     premise_form : AffinePremises or None
         The memberships as products of affine weights of scheduling
         variables (:mod:`tsfuzzy.ts.premises`; set by :func:`~tsfuzzy.sector_model`,
-        checked against the memberships on their sample): with it, a fuzzy
-        Lyapunov certificate proves its rate bound instead of sampling it.
+        checked against the memberships on their sample, then used as the
+        model's memberships): with it, a fuzzy Lyapunov certificate proves its
+        rate bound instead of sampling it.
     dt : float or None
         None: a continuous-time model x' = sum_j h_j (A_j x + B_j u). T > 0 (seconds): a
         discrete-time model x(k+1) = sum_j h_j(x(k)) (A_j x(k) + B_j u(k)) sampled at period T
@@ -247,6 +248,9 @@ class TSModel:
                 raise ParameterError(f"premise_form must be an AffinePremises with one vertex per rule ({r}), on a "
                                      f"model with memberships; got {premise_form!r}")
             premise_form.check_against(h, membership_sample(self.state_names, region)[0])
+            # from here on the model's memberships ARE the structure: a proof about it is about the h the model,
+            # its PDC law and its certificates evaluate (the callable agreed with it on the sample only)
+            self._memberships = premise_form.memberships
         self.premise_form = premise_form  # h as products of affine weights of theta(x) (ts/premises.py) or None
         self.uncertainty = uncertainty  # the parameter box the rules' vertices cover (ts/uncertainty.py)
         self.premise_of = premise_of  # rule -> its premise: rules of one premise share the PDC gain
@@ -315,8 +319,10 @@ class TSModel:
         premise_form : AffinePremises, optional
             The memberships' structure, h_j = prod_k w_k(theta_k(x)) with
             affine weights (:class:`~tsfuzzy.AffinePremises`), checked against
-            ``memberships`` on their sample: a fuzzy Lyapunov certificate then
-            proves its rate bound (interval arithmetic) instead of sampling it.
+            ``memberships`` on their sample and from then on the model's
+            memberships (so a proof about it is about the h the model
+            evaluates): a fuzzy Lyapunov certificate then proves its rate
+            bound (interval arithmetic) instead of sampling it.
 
         Raises
         ------

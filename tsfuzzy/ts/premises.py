@@ -23,6 +23,7 @@ bound of a fuzzy Lyapunov function with interval arithmetic
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import product
 from typing import Callable
 
 import numpy as np
@@ -46,7 +47,8 @@ class AffinePremises:
     bounds : tuple of (lo, hi)
         The interval each theta_k is mapped from (lo < hi).
     vertices : tuple of tuple of int
-        One (p,) vertex of 0s and 1s per rule.
+        One (p,) vertex of 0s and 1s per rule, every corner of {0, 1}^p once
+        (then sum_j h_j = prod_k (w_k + 1 - w_k) = 1 everywhere).
     """
 
     names: tuple
@@ -65,6 +67,9 @@ class AffinePremises:
         for j, v in enumerate(self.vertices):
             if len(v) != p or any(b not in (0, 1) for b in v):
                 raise ParameterError(f"vertex {j} must be {p} entries of 0 or 1, got {v!r}")
+        if sorted(tuple(v) for v in self.vertices) != sorted(product((0, 1), repeat=p)):
+            raise ParameterError(f"the vertices must be every one of the 2^{p} = {2 ** p} corners of {{0, 1}}^{p} "
+                                 f"once (so that the memberships sum to 1 everywhere), got {list(self.vertices)}")
         for f in self.functions:
             if not callable(f):
                 raise ParameterError(f"AffinePremises functions must be callables theta(x), got {f!r}")

@@ -1,8 +1,8 @@
 """The fuzzy-Lyapunov family: V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k (:mod:`.fuzzy_lyapunov`).
 
 Not re-checkable from a file: its LMIs hold only where the membership rates
-stay within phi, a bound sampled on the memberships, which the file does not
-hold (``Family.unchecked``).
+stay within phi, a bound proved or sampled on the memberships, which the file
+does not hold (``Family.unchecked``).
 """
 
 from __future__ import annotations
@@ -45,6 +45,6 @@ FAMILY = Family(
             "output bound, cost or L2 gain",
     applies=lambda req: req.get("lyapunov", "quadratic") != "quadratic" or req.get("membership_rate") is not None,
     certify=_certify, synthesize=_synthesize,
-    unchecked="its LMIs hold only where |dh_k/dt| <= phi_k, a bound tsfuzzy sampled on the memberships, which a "
-              "file does not hold; re-run certify with the model",
+    unchecked="its LMIs hold only where |dh_k/dt| <= phi_k, a bound tsfuzzy proved or sampled on the memberships, "
+              "which a file does not hold; re-run certify with the model",
     reference=REFERENCE)

@@ -136,32 +136,44 @@ def _not_certified(base: dict, res: dict, K, why: tuple, P=None, rows=()) -> Cer
 
 def _region_claims(ts, sol) -> dict:
     """The level c, the sampled rates on Omega_c, the inner ellipsoid P_hi, and, when the model records its
-    memberships' structure, the rate bound proved (or refuted) on Omega_c (:mod:`.rate_proof`)."""
+    memberships' structure, the rate bound proved (or refuted) on Omega_c (:mod:`.rate_proof`).
+
+    With a structure, a coarse sample only guides the proof; when no level is proved, the full sample
+    decides the (conditional) level, kept below every level where the proof found a point breaking the bound.
+    """
     from .rate_proof import proved_level
-    from .region import inner_matrix, rate_level, region_level
+    from .region import inner_matrix, lyapunov_values, rate_level, region_level
 
     c_region = region_level(ts, sol.P)
-    lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region)
     P_hi, hi_margin = inner_matrix(sol.P)
-    out: dict = dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
-                     sampled_level=lv["level"], refuted=None)
-    if getattr(ts, "premise_form", None) is None or not lv["ok"]:
-        return out
+    structured = getattr(ts, "premise_form", None) is not None
+
+    def claims(lv: dict, **more) -> dict:
+        return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
+                    sampled_level=lv["level"], refuted=None, **more)
+
+    lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region, coarse=structured)
+    if not structured or not lv["ok"]:
+        return claims(lv if not structured else rate_level(ts, sol.P, sol.K, sol.phi, c_region))
     ratio = float(np.max(np.asarray(lv["max_rates"]) / sol.phi))
     proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"], ratio)
-    out.update(proof=proof, attempts=attempts)
-    if proof is not None:
-        out["level"] = proof.level
-        return out
     refuted = [a for a in attempts if a.status == "refuted"]
-    if refuted:  # the sample missed it: below the smallest refuted level, or no certificate at all
-        below = [a for a in attempts if a.level < refuted[-1].level and a.status != "refuted"]
-        out["refuted"] = refuted[-1]
-        if below:
-            out["level"] = below[0].level
-        else:
-            out["ok"] = False
+    # a level holding a refuted point (V(point) <= c) cannot be certified, proved or not
+    cap = min([float(lyapunov_values(ts, sol.P, a.point[None])[0]) for a in refuted], default=np.inf)
+    if proof is not None and proof.level < cap:
+        return dict(claims(lv), proof=proof, attempts=attempts, level=proof.level)
+    out = dict(claims(rate_level(ts, sol.P, sol.K, sol.phi, c_region)), attempts=attempts)
+    if refuted and out["ok"]:  # the sample missed what the proof found: no level rests on that sample
+        out.update(refuted=min(refuted, key=lambda a: float(lyapunov_values(ts, sol.P, a.point[None])[0])),
+                   ok=False)
     return out
+
+
+def lyapunov_values_of(ts, P, x) -> float:
+    """V(x) at one point."""
+    from .region import lyapunov_values
+
+    return float(lyapunov_values(ts, P, np.asarray(x, dtype=float)[None])[0])
 
 
 def _proof_text(rg: dict) -> str:
@@ -225,7 +237,8 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
     proved = rg["proof"] is not None
     if proved:
         assumption = (f"the rate bound |dh_k/dt| <= phi_k = {_fmt(sol.phi)} holds on Omega_c = {{x : {V} <= "
-                      f"{c:.4g}}}: {_proof_text(rg)}; sampled max |dh_k/dt| = {rates} over {rg['points']} points")
+                      f"{c:.4g}}}: {_proof_text(rg)}; sampled max |dh_k/dt| = {rates} over {rg['points']} points "
+                      f"of the level set c = {rg['sampled_level']:.4g} that guided the proof")
         head = (f"certified: |dh_k/dt| <= phi_k holds on Omega_c (proved, not sampled), so V(x) = {V} decreases "
                 "along every trajectory of the TS closed loop")
     else:
@@ -379,11 +392,12 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         if rg["refuted"] is not None:
             a = rg["refuted"]
             point = ", ".join(f"{s} = {v:.4g}" for s, v in zip(ts.state_names, a.point))
+            v_point = float(lyapunov_values_of(ts, sol.P, a.point))
             why = (f"the LMIs hold for phi = {_fmt(sol.phi)}, and the sampled rates stayed within it, but the rate "
-                   f"bound is refuted: at ({point}), inside Omega_c with c = {a.level:.4g}, "
-                   f"|dh_{a.rule + 1}/dt| = {a.rate:.4g} > phi_{a.rule + 1} = {sol.phi[a.rule]:.4g} (found by the "
-                   "interval proof's bisection; every smaller level tried was refuted too): a larger "
-                   "membership_rate is needed")
+                   f"bound is refuted: at ({point}), where V = {v_point:.4g} (inside Omega_c for every level c >= "
+                   f"that), |dh_{a.rule + 1}/dt| = {a.rate:.4g} > phi_{a.rule + 1} = {sol.phi[a.rule]:.4g} (found by "
+                   "the interval proof's bisection), and no smaller level was proved: the sample missed it, so no "
+                   "certificate rests on the sample; a larger membership_rate, or smoother memberships, is needed")
         return _not_certified(base, dict(res, worst=found["worst"]), sol.K, (why,), rows=found["rows"],
                               P=rg["P_hi"]), None
     cert = _certified(ts, base, res, sol, rg, rate_max)

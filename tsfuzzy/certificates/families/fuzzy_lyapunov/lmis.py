@@ -79,8 +79,9 @@ def check_fuzzy_model(ts):
     Raises
     ------
     ParameterError
-        A discrete-time model, a polytope (no memberships), a model with a
-        disturbance input (``ts.E``), no region, or a region without 0 inside.
+        A discrete-time model, a polytope (no memberships), a model over a
+        parameter box, a model with a disturbance input (``ts.E``), no
+        region, or a region without 0 inside.
     """
     from ...core.arguments import check_model
 
@@ -94,6 +95,12 @@ def check_fuzzy_model(ts):
             'lyapunov="fuzzy" needs the memberships h(x): this model is a polytope with unknown weights, so '
             "there is no h(x) to differentiate and no bound on dh/dt; use the quadratic certificate (the default)")
     ts = check_model(ts)
+    if getattr(ts, "uncertainty", None) is not None or getattr(ts, "premise_of", None) is not None:
+        raise ParameterError(
+            'lyapunov="fuzzy" has no form for a parameter box: the rules of this model are vertices mixed by '
+            "unknown parameter weights, whose rates no membership_rate bounds (a parameter varying in time has "
+            "any rate, and the memberships the model evaluates stand in for unknown weights); use "
+            'lyapunov="parameter-dependent" (constant parameters) or the quadratic certificate')
     if ts.E is not None:
         raise ParameterError(
             'lyapunov="fuzzy" has no disturbance form: this model has a disturbance input E w (|w| <= w_max), '

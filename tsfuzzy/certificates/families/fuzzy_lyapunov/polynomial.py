@@ -114,8 +114,12 @@ def closed_loop(A, B, K, magnitude: bool = False) -> tuple[dict, int]:
     ``magnitude``: the polynomial of |A_i| + |B_i| |K_j| (bounds of the terms, for the rounding bound).
     """
     sign = 1.0 if magnitude else -1.0
-    ab = np.abs if magnitude else np.asarray
-    A, B, K = ab(np.asarray(A, dtype=float)), ab(np.asarray(B, dtype=float)), ab(np.asarray(K, dtype=float))
+
+    def ab(M: Any) -> np.ndarray:
+        M = np.asarray(M, dtype=float)
+        return np.abs(M) if magnitude else M
+
+    A, B, K = ab(A), ab(B), ab(K)
     if K.shape[0] == 1:
         return sp.linear([A[i] + sign * B[i] @ K[0] for i in range(A.shape[0])]), 1
     return sp.add(sp.times_simplex(sp.linear(list(A)), 1),

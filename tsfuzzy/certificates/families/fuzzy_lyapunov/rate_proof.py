@@ -46,7 +46,7 @@ import numpy as np
 from ....exceptions import NotEnclosableError
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....ts.derivatives import gradient_enclosure
-from ....ts.intervals import Interval
+from ....ts.intervals import DomainError, Interval
 from .region import level_extent, lyapunov_values
 
 __all__ = ["RateProof", "prove_rate", "proved_level", "MAX_BOXES"]
@@ -87,18 +87,24 @@ class RateProof:
     level: float = field(default=0.0)
 
 
-def _closed_loops(ts, K) -> np.ndarray:
+def _closed_loops(ts, K) -> tuple[np.ndarray, np.ndarray]:
+    """The G_ij = A_i - B_i K_j (as computed) and |A_i| + |B_i| |K_j| (which bounds their rounding)."""
     A, B = np.asarray(ts.As, dtype=float), np.asarray(ts.Bs, dtype=float)
     K = np.asarray(K, dtype=float)
-    return np.array([A[i] - B[i] @ K[j] for i in range(A.shape[0]) for j in range(K.shape[0])])
+    pairs = [(i, j) for i in range(A.shape[0]) for j in range(K.shape[0])]
+    return (np.array([A[i] - B[i] @ K[j] for i, j in pairs]),
+            np.array([np.abs(A[i]) + np.abs(B[i]) @ np.abs(K[j]) for i, j in pairs]))
 
 
-def _flow_box(G: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per state, an interval holding (G x)_s for every G of the stack and x of the box (padded outwards)."""
+def _flow_box(G, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per state, an interval holding (G x)_s for every exact G_ij of the stack and x of the box: the
+    computed G's centre-radius form, padded outwards by the rounding of forming G and of the products."""
+    G, Gmag = G
     c, r = (lo + hi) / 2, (hi - lo) / 2
     mid = G @ c
     rad = np.abs(G) @ r
-    pad = 4 * (G.shape[1] + 2) * _EPS * (np.abs(G) @ (np.abs(c) + r)) + 1e-300
+    m = G.shape[1] + G.shape[2]
+    pad = 8 * (m + 4) * _EPS * (Gmag @ (np.abs(c) + r)) + 1e-300
     return (mid - rad - pad).min(axis=0), (mid + rad + pad).max(axis=0)
 
 
@@ -175,7 +181,9 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
     phi = np.asarray(phi, dtype=float)
     K = np.asarray(K, dtype=float)
     G = _closed_loops(ts, K)
-    e = level_extent(fm, level) * (1 + 1e-9)
+    # the box of Omega_c's cover, padded for the rounding of the inverses it comes from
+    cond = max(float(np.linalg.cond(Pb)) for Pb in fm.hull)
+    e = level_extent(fm, level) * (1 + 1e-9 + 16 * fm.hull.shape[1] * cond * _EPS)
     hull, c = fm.hull, float(level)
     heap: list = [(0.0, 0, -e, e)]
     count, proved_bound, serial = 0, np.zeros(phi.shape[0]), 1
@@ -188,13 +196,19 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
             count += 1
             if np.all(_quadratic_lower(hull, lo, hi) > c):
                 continue  # outside every ellipsoid of the hull, so outside Omega_c
-            bound = _interval_rate(form, G, lo, hi)
+            try:
+                bound = _interval_rate(form, G, lo, hi)
+            except DomainError:  # e.g. a denominator's interval holds 0 on this box: a smaller box may not
+                bound = np.full(phi.shape[0], np.inf)
             if np.all(bound <= phi):
                 proved_bound = np.maximum(proved_bound, bound)
                 continue
             mid = (lo + hi) / 2
             if lyapunov_values(ts, fm, mid[None])[0] <= c * (1 - 1e-9):
-                rates = _point_rate(ts, form, K, mid)
+                try:
+                    rates = _point_rate(ts, form, K, mid)
+                except DomainError:  # theta's formula is singular at this point: no test here
+                    rates = np.zeros_like(phi)
                 bad = rates > phi * (1 + 1e-9)
                 if np.any(bad):
                     k = int(np.argmax(rates / phi))
@@ -204,11 +218,11 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
             s = int(np.argmax((hi - lo) / e))
             left_hi, right_lo = hi.copy(), lo.copy()
             left_hi[s] = right_lo[s] = mid[s]
-            excess = float(np.max(bound / phi))
+            excess = float(np.max(bound / phi)) if np.all(np.isfinite(bound)) else 1e300
             for a, b in ((lo, left_hi), (right_lo, hi)):
                 heapq.heappush(heap, (-excess, serial, a, b))
                 serial += 1
-    except NotEnclosableError as exc:
+    except (NotEnclosableError, TypeError) as exc:
         return RateProof("undecided", boxes=count, level=c,
                          message=f"a scheduling variable has no interval derivative here ({exc})")
     return RateProof("proved", bound=proved_bound, boxes=count, level=c,
@@ -216,7 +230,8 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
                              f"{count} boxes by interval arithmetic")
 
 
-#: the levels tried, as fractions of the sampled level, until one is proved
+#: the levels tried, as fractions of the sampled level, until one is proved (after a tight sample, the first
+#: is where the rates, about proportional to |x|, drop to 0.8 of the sample's: (0.8 / ratio)^2)
 LEVEL_FRACTIONS = (1.0, 0.8, 0.6, 0.4, 0.2, 0.05)
 #: boxes per level tried, and in all
 BOXES_PER_LEVEL = 1500
@@ -232,9 +247,11 @@ def proved_level(ts, P, K, phi, sampled_level: float, sampled_ratio: float = 0.0
     |dh_k/dt| / phi_k at the sampled level (:data:`TIGHT_SAMPLE`)."""
     attempts: list[RateProof] = []
     left = BOXES_IN_ALL
-    for frac in LEVEL_FRACTIONS:
-        if frac == 1.0 and sampled_ratio > TIGHT_SAMPLE:
-            continue
+    fractions: tuple[float, ...] = LEVEL_FRACTIONS
+    if sampled_ratio > TIGHT_SAMPLE:
+        first = (0.8 / sampled_ratio) ** 2
+        fractions = (first,) + tuple(f for f in LEVEL_FRACTIONS if f < first)
+    for frac in fractions:
         if left <= 0:
             break
         res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=min(BOXES_PER_LEVEL, left))

@@ -179,8 +179,8 @@ def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
     return tiny, secant, h
 
 
-def _check_level(ts, P, K, phi, c) -> dict:
-    X, delta = sample_level_set(ts, P, c)
+def _check_at(ts, P, K, phi, c, rays=None, radii=None) -> dict:
+    X, delta = sample_level_set(ts, P, c, rays=rays, radii=radii)
     tiny, secant, h = membership_rates(ts, K, X, level_extent(P, c), delta)
     _check_simplex(ts, X, h)
     rates = np.maximum(tiny, secant)
@@ -209,9 +209,20 @@ def sample_warnings(lv: dict) -> list:
     return out
 
 
-def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30) -> dict:
+def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30, coarse: bool = False) -> dict:
     """The largest c <= c_region (found by quartering, then bisection on log c to 1%) whose sample keeps
-    |dh_k/dt| <= phi_k; ``ok`` False with the worst rule, point and rate when none down to c_region 1e-12 does."""
+    |dh_k/dt| <= phi_k; ``ok`` False with the worst rule, point and rate when none down to c_region 1e-12 does.
+
+    ``coarse``: a sample a quarter as dense (rays and radii halved), when the level only guides a proof of the
+    rate bound (:mod:`.rate_proof`) that decides.
+    """
+    n = fuzzy_matrix(P).hull.shape[1]
+    rays = min(RAYS * 2 ** max(n - 2, 0), MAX_RAYS) // 2 if coarse else None
+    radii = RADII // 2 if coarse and n > 1 else None
+
+    def _check_level(ts, P, K, phi, c):  # noqa: F811 - the sample density fixed for this search
+        return _check_at(ts, P, K, phi, c, rays, radii)
+
     first = _check_level(ts, P, K, phi, c_region)
     if first["ok"]:
         return dict(first, shrunk=False)
@@ -233,7 +244,7 @@ def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30) -> dict:
             good = res
         else:
             bad = mid
-        if bad / good["level"] < 1.01:
+        if bad / good["level"] < (1.1 if coarse else 1.01):  # a coarse search only guides the proof
             break
     return dict(good, shrunk=True, first=first)
 
