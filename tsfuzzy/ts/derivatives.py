@@ -97,11 +97,7 @@ class Dual:
             return Dual._of(1.0, len(self.grad))
         return self._chain(self.value ** p, (self.value ** (p - 1.0)) * p if p != 1.0 else Interval(1.0, 1.0))
 
-    def __rpow__(self, base):
-        b = _coerce(base)
-        if b.lo <= 0:
-            raise NotEnclosableError(f"c ** x needs c > 0, got c in [{b.lo:.6g}, {b.hi:.6g}]")
-        return np.exp(self * np.log(b))
+    __rpow__ = Interval.__rpow__  # c ** x = exp(x log c), c > 0: the same formula carries the derivative
 
     def __abs__(self):
         if self.value.lo > 0:
