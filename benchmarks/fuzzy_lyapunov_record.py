@@ -4,7 +4,9 @@ A1 = [[-5, -4], [-1, -2]], A2 = [[-2, -4], [20, -2]], h1 = (1 + sin x1) / 2, the
 common quadratic P exists). For each form: phi_max by bisection on log phi to 1 % (membership_rate="max"),
 the number of LMIs of one solve, and the wall time of the certified call with phi = phi_max / 1.02 against
 its solver time. The published values quoted in the issue (Lee & Kim 2014: 14.49; Tognetti, Oliveira &
-Peres 2011: 15.37) are printed beside.
+Peres 2011: 15.37) are printed beside. Then the synthesis of PDC gains on the actuated pair (the pair
+driving an unstable third state; no quadratic synthesis exists): phi_max per form, with the wall time of
+the whole "max" search.
 
     python benchmarks/fuzzy_lyapunov_record.py
 """
@@ -29,6 +31,13 @@ FORMS = [
     ("P(h) degree 10, Polya 10", dict(lyapunov_degree=10, relaxation="polya", degree=10)),
     ("P(h) degree 20, Polya 20", dict(lyapunov_degree=20, relaxation="polya", degree=20)),
 ]
+SYNTHESIS = [
+    ("published conditions, slack R", dict(rate_term="slack")),
+    ("published conditions, rate term at its vertices", dict(rate_term="vertices")),
+    ("P(h) degree 2, Polya 2 (dilated LMIs)", dict(lyapunov_degree=2, relaxation="polya", degree=2)),
+    ("P(h) degree 3, Polya 3 (dilated LMIs)", dict(lyapunov_degree=3, relaxation="polya", degree=3)),
+    ("P(h) degree 4, Polya 4 (dilated LMIs)", dict(lyapunov_degree=4, relaxation="polya", degree=4)),
+]
 PUBLISHED = [("Lee & Kim 2014", 14.49), ("Tognetti, Oliveira & Peres 2011", 15.37)]
 
 
@@ -46,6 +55,16 @@ def main() -> None:
               f"{cert.status}")
     for who, value in PUBLISHED:
         print(f"{'published: ' + who:82s} {value:8.2f}")
+    print()
+    print("synthesis of PDC gains on the actuated pair (thw2003_model(actuated=True)): the largest phi certified")
+    plant = thw2003_model(actuated=True)
+    for label, opts in SYNTHESIS:
+        t0 = time.perf_counter()
+        design = tsf.synthesize(plant, lyapunov="fuzzy", membership_rate="max", **opts)
+        seconds = time.perf_counter() - t0
+        cert = design.certificate
+        phi = cert.bounds["fuzzy_lyapunov"]["phi_max"] if cert.verified else float("nan")
+        print(f"{label:82s} {phi:8.3f} {'':5s} {seconds:7.1f} {cert.solve_seconds:8.2f} {cert.status}")
 
 
 if __name__ == "__main__":

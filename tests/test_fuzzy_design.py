@@ -75,13 +75,13 @@ def test_design_file_is_certified_with_the_rate_proved_and_quadratic_is_not(desi
     assert doc["kind"] == "fuzzy-lyapunov" and doc["verified"] is True and doc["status"] == "certified"
     assert doc["verdict"]["line"].startswith("certified (|dh_k/dt| <= phi_k proved)")
     proof = doc["bounds"]["fuzzy_lyapunov"]["rate_proof"]
-    assert proof["status"] == "proved" and all(b <= 2.0 for b in proof["bound"])
+    assert proof["status"] == "proved" and all(b <= 2.5 for b in proof["bound"])
     assert "Certificate: **certified**" in report and "proved on the certified set" in report
     # no common quadratic P exists for the (x1, x2) block, so neither quadratic comparison can succeed
     assert set(doc["comparisons"]) == {"these gains, quadratic V (wtg1996)", "quadratic PDC synthesis (wtg1996)"}
     assert all(c["verified"] is False for c in doc["comparisons"].values())
     assert doc["validation"]["verdict"] == "agrees" and doc["validation"]["contradicts"] == 0
-    assert doc["bounds"]["fuzzy_lyapunov"]["membership_rate"] == [2.0, 2.0]
+    assert doc["bounds"]["fuzzy_lyapunov"]["membership_rate"] == [2.5, 2.5]
 
 
 def test_every_run_keeps_v_decreasing_and_the_rate_within_phi(design_run):
@@ -174,7 +174,7 @@ def test_judge_finds_v_increasing():
 
 
 def test_rulewise_lqr_certified_with_a_fuzzy_v(tmp_path):
-    text = DESIGN.read_text().replace('method = "synthesis"\nlyapunov = "fuzzy"\nmembership_rate = 2.0',
+    text = DESIGN.read_text().replace('method = "synthesis"\nlyapunov = "fuzzy"\nmembership_rate = 2.5',
                                       'method = "rulewise-lqr"\nQ = [1.0, 1.0, 1.0]\nR = [1.0]\n\n[certificate]\n'
                                       'lyapunov = "fuzzy"\nmembership_rate = 1.0')
     text = text.replace("n_points = 4001", "n_points = 801").replace("t_final = 8.0", "t_final = 4.0")
@@ -194,18 +194,41 @@ def test_rulewise_lqr_certified_with_a_fuzzy_v(tmp_path):
         assert np.allclose(doc["gains"][j], Kj, rtol=1e-6, atol=1e-9)
 
 
+def test_a_polynomial_p_in_a_design_file_certifies_a_larger_rate(tmp_path):
+    """[gains] lyapunov_degree = 3 with Pólya 3: phi = 8 certifies (beyond the degree-1 synthesis, about 5.9), the
+    rate bound proved, and every run keeps the polynomial V decreasing."""
+    text = DESIGN.read_text().replace('membership_rate = 2.5', 'membership_rate = 8.0\nlyapunov_degree = 3\n'
+                                      'relaxation = "polya"\ndegree = 3')
+    text = text.replace("n_points = 4001", "n_points = 801").replace("t_final = 8.0", "t_final = 4.0")
+    path = tmp_path / "poly.toml"
+    path.write_text(text)
+    assert main(["design", str(path), "--out", str(tmp_path / "out")]) == 0
+    doc = json.loads((tmp_path / "out" / "certificate.json").read_text())
+    fl = doc["bounds"]["fuzzy_lyapunov"]
+    assert doc["status"] == "certified" and fl["lyapunov_degree"] == 3 and fl["polya_degree"] == 3
+    assert fl["rate_proof"]["status"] == "proved" and doc["validation"]["verdict"] == "agrees"
+    assert doc["validation"]["contradicts"] == 0
+
+
 @pytest.mark.parametrize("edit, words", [
-    (('membership_rate = 2.0', 'membership_rate = 0.0'), "membership_rate must be a number > 0"),
-    (('membership_rate = 2.0', 'membership_rate = "fast"'), "membership_rate must be a number > 0"),
-    (('membership_rate = 2.0', 'membership_rate = [true, 1.0]'), "membership_rate must be a number > 0"),
-    (('membership_rate = 2.0', 'membership_rate = 2.0\ndecay_rate = 0.1'), "gains.decay_rate does not apply"),
-    (('membership_rate = 2.0', 'membership_rate = 2.0\nrelaxation = "tanaka1998"'), "no fuzzy-Lyapunov form"),
-    (('lyapunov = "fuzzy"\nmembership_rate = 2.0', 'lyapunov = "fuzzy"'), "membership_rate is required"),
-    (('lyapunov = "fuzzy"\nmembership_rate = 2.0', 'membership_rate = 2.0'), "applies to lyapunov = 'fuzzy'"),
+    (('membership_rate = 2.5', 'membership_rate = 0.0'), "membership_rate must be a number > 0"),
+    (('membership_rate = 2.5', 'membership_rate = "fast"'), "membership_rate must be a number > 0"),
+    (('membership_rate = 2.5', 'membership_rate = [true, 1.0]'), "membership_rate must be a number > 0"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\ndecay_rate = 0.1'), "gains.decay_rate does not apply"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\nrelaxation = "tanaka1998"'), "no fuzzy-Lyapunov form"),
+    (('lyapunov = "fuzzy"\nmembership_rate = 2.5', 'lyapunov = "fuzzy"'), "membership_rate is required"),
+    (('lyapunov = "fuzzy"\nmembership_rate = 2.5', 'membership_rate = 2.5'), "applies to lyapunov = 'fuzzy'"),
     (('lyapunov = "fuzzy"', 'lyapunov = "sos"'), "gains.lyapunov must be one of"),
     (('[validation]', '[certificate]\nmembership_rate = 1.0\n\n[validation]'), "does not apply to a synthesis"),
     (('[model]\ntype = "factory"', '[model]\ntype = "factory"\ndt = 0.01'),
      "model.dt does not apply with lyapunov = 'fuzzy'"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\nlyapunov_degree = 0'), "gains.lyapunov_degree"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\nrate_term = "exact"'), "rate_term must be one of"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\nlyapunov_degree = 2\nrate_term = "slack"'),
+     "no polynomial form"),
+    (('membership_rate = 2.5', 'membership_rate = 2.5\ndegree = 3'), "gains.degree does not apply"),
+    (('lyapunov = "fuzzy"\nmembership_rate = 2.5', 'rate_term = "vertices"'), "applies to lyapunov = 'fuzzy' only"),
+    (('[validation]', '[certificate]\nlyapunov_degree = 2\n\n[validation]'), "does not apply to a synthesis"),
 ])
 def test_bad_fuzzy_keys_are_refused_by_name(edit, words, tmp_path):
     text = DESIGN.read_text()
@@ -218,7 +241,7 @@ def test_bad_fuzzy_keys_are_refused_by_name(edit, words, tmp_path):
 
 def test_one_rate_per_rule_is_checked_against_the_model(tmp_path, capsys):
     path = tmp_path / "three.toml"
-    path.write_text(DESIGN.read_text().replace("membership_rate = 2.0", "membership_rate = [2.0, 2.0, 2.0]"))
+    path.write_text(DESIGN.read_text().replace("membership_rate = 2.5", "membership_rate = [2.0, 2.0, 2.0]"))
     assert main(["design", str(path), "--out", str(tmp_path / "o")]) == 2
     err = " ".join(capsys.readouterr().err.split())
     assert "gains.membership_rate = [2.0, 2.0, 2.0] needs one number per rule: the model has 2 rules" in err

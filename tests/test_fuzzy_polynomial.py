@@ -194,10 +194,45 @@ def test_bad_polynomial_options_are_refused(kwargs, words):
         tsf.certify(thw(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=1.0, **kwargs)
 
 
-def test_synthesis_with_a_polynomial_p_is_refused_and_says_what_to_do():
+# --- synthesis: PDC gains with a polynomial P(h) (the dilated LMIs) ---------------------------------------------
+def closed_loop_condition(P, A, B, K, phi, sign: float):
+    """Entries of He(P(s) G(s)) + sign phi dP/ds as numpy polynomials in s, G(s) = sum_ij h_i h_j (A_i - B_i K_j),
+    h = (s, 1 - s): this file's own formulation."""
+    n = len(P)
+    w = [np.array([0.0, 1.0]), np.array([1.0, -1.0])]  # h_1 = s, h_2 = 1 - s
+    G = [[np.zeros(1) for _ in range(n)] for _ in range(n)]
+    for i in range(2):
+        for j in range(2):
+            Gij = A[i] - B[i] @ K[j]
+            hh = npoly.polymul(w[i], w[j])
+            for a in range(n):
+                for b in range(n):
+                    G[a][b] = npoly.polyadd(G[a][b], Gij[a, b] * hh)
+    PG = [[np.zeros(1) for _ in range(n)] for _ in range(n)]
+    for a in range(n):
+        for b in range(n):
+            for k in range(n):
+                PG[a][b] = npoly.polyadd(PG[a][b], npoly.polymul(P[a][k], G[k][b]))
+    return [[npoly.polyadd(npoly.polyadd(PG[a][b], PG[b][a]), sign * phi * npoly.polyder(P[a][b]))
+             for b in range(n)] for a in range(n)]
+
+
+def test_synthesis_with_a_polynomial_p_certifies_beyond_degree_one_and_is_proved_here():
+    """The actuated pair (no quadratic synthesis exists): degree 1 gives up near phi = 5.9, degree 3 with Pólya 3
+    certifies phi = 12; the gains and P(h) are checked here by the univariate formulation."""
     ts = __import__("tsfuzzy.models.literature", fromlist=["x"]).thw2003_model(actuated=True)
-    with pytest.raises(ParameterError, match="analysis"):
-        tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=1.0, lyapunov_degree=2)
+    low = tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=12.0, lyapunov_degree=1)
+    high = tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=12.0, lyapunov_degree=3, relaxation="polya",
+                          degree=3)
+    assert not low.verified and high.verified, high.certificate.reasons
+    cert = high.certificate
+    assert cert.status == "certified" and cert.bounds["fuzzy_lyapunov"]["rate_proof"]["status"] == "proved"
+    P = p_of_s(cert)
+    A, B, K = np.asarray(ts.As), np.asarray(ts.Bs), np.asarray(high.gains)
+    for sign in (1.0, -1.0):
+        assert proved_negative(closed_loop_condition(P, A, B, K, 12.0, sign)) < 0
+    assert proved_positive_p(cert) > 0
+    assert "synthesis: the dilated LMIs" in " ".join(cert.reasons)
 
 
 def test_lyapunov_degree_without_the_fuzzy_lyapunov_is_refused():

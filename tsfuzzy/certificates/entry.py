@@ -119,7 +119,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         vertices of {|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}, and
         ``relaxation="polya"``, ``degree=d`` its Pólya degree
         (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial`;
-        analysis only). ``rate_term`` ("auto", "vertices", "slack"): the
+        :func:`synthesize` has a form too). ``rate_term`` ("auto", "vertices", "slack"): the
         published conditions' rate term at the vertices of its polytope
         (exact) or bounded through a slack R; "auto" takes the vertices up to
         16 of them.
@@ -279,9 +279,12 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
         certificate (a number, one per rule, or "max").
     rate_term : {"auto", "vertices", "slack"}
         As :func:`certify` (with ``lyapunov="fuzzy"``).
-    lyapunov_degree : None
-        Refused for synthesis (the polynomial P(h) conditions are analysis
-        only): synthesize with the default conditions, then :func:`certify`.
+    lyapunov_degree : int, optional
+        With ``lyapunov="fuzzy"``: PDC gains with a polynomial P(h) of
+        degree g, by the dilated (Finsler) LMIs, ``relaxation="polya"`` and
+        ``degree=d`` their Pólya degree
+        (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial_synthesis`;
+        Clarabel only).
 
     Returns
     -------

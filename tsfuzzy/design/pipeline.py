@@ -189,9 +189,9 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
                                   f"{ts.kind} model has none")
         design = synthesize(ts, g.relaxation, degree=g.degree, hinf=g.hinf, scale=g.scale)
         return design.gains, design.certificate
-    if g.lyapunov == "fuzzy":  # V = x^T (sum_k h_k P_k) x, conditional on |dh_k/dt| <= phi_k
+    if g.lyapunov == "fuzzy":  # V = x^T P(h) x where |dh_k/dt| <= phi_k (proved or sampled)
         design = synthesize(ts, lyapunov="fuzzy", membership_rate=_rate(g.membership_rate, ts, spec, "gains"),
-                            scale=g.scale)
+                            scale=g.scale, **_fuzzy_form(g))
         return design.gains, design.certificate
     if spec.measurement is not None:  # a TS observer and the PDC law on its estimate, certified on the joint loop
         missing = [s for s in spec.measurement.outputs if s not in ts.state_names]
@@ -213,11 +213,23 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
     lqr = rulewise_lqr(ts, Q, R, allow_unstabilizing=True)
     K = np.asarray(lqr)
     if np.all(np.isfinite(K)) and c.lyapunov == "fuzzy":
-        return lqr, certify(ts, K, lyapunov="fuzzy", membership_rate=_rate(c.membership_rate, ts, spec, "certificate"))
+        return lqr, certify(ts, K, lyapunov="fuzzy", membership_rate=_rate(c.membership_rate, ts, spec, "certificate"),
+                            **_fuzzy_form(c))
     if np.all(np.isfinite(K)):
         return lqr, certify(ts, K, c.relaxation, degree=c.degree, decay_rate=c.decay_rate, output=c.output)
     failed = [f"rule {j + 1}: {why}" for j, why in enumerate(lqr.reasons) if not np.all(np.isfinite(K[j]))]
     return lqr, refusal(ts, ["rule-wise LQR gave no gain for " + "; ".join(failed)], c.relaxation, degree=c.degree)
+
+
+def _fuzzy_form(table) -> dict:
+    """The fuzzy conditions' form from a [gains] or [certificate] spec: rate_term, and P(h)'s degree with its
+    Pólya degree (relaxation "polya" and degree d) when lyapunov_degree is set."""
+    out: dict = {"rate_term": table.rate_term}
+    if table.lyapunov_degree is not None:
+        out["lyapunov_degree"] = table.lyapunov_degree
+        if table.relaxation == "polya":
+            out.update(relaxation="polya", degree=table.degree)
+    return out
 
 
 def _rate(phi: Any, ts: TSModel, spec: DesignSpec, table: str) -> Any:

@@ -20,7 +20,7 @@ from .measurement import MeasurementSpec
 from .uncertainty import PARAMETER_NAMES, UncertaintySpec
 from .spec import (_MODEL_KEYS, _PLANT_MODELS, ALLOWED, CHOICES, CertificateSpec, GainsSpec, ModelSpec, PlantSpec,
                    ReferenceSpec, ValidationSpec)
-from .toolbox_keys import LYAPUNOV
+from .toolbox_keys import LYAPUNOV, RATE_TERMS
 
 __all__ = ["DESCRIPTIONS", "TABLES", "design_file_reference", "undocumented_keys", "stale_descriptions"]
 
@@ -119,8 +119,13 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
     ("gains", "hinf"): "{C = \"state\" or [[...]], D = [[...]]}: synthesize the gains that minimize the certified "
                        "L2 gain from the model's disturbance to z = C x + D u (D defaults to 0; friction-bounds "
                        "models).",
-    ("gains", "lyapunov"): "\"fuzzy\": a membership-dependent Lyapunov function, conditional on membership_rate "
-                           "(synthesis with relaxation wtg1996).",
+    ("gains", "lyapunov"): "\"fuzzy\": a membership-dependent Lyapunov function where |dh_k/dt| <= membership_rate "
+                           "(proved for structured memberships, sampled otherwise; synthesis with relaxation "
+                           "wtg1996, or polya with lyapunov_degree).",
+    ("gains", "lyapunov_degree"): "g: P(h) a homogeneous polynomial of degree g in the memberships (lyapunov = "
+                                  "\"fuzzy\"; relaxation = \"polya\" with degree = d for Pólya's test).",
+    ("gains", "rate_term"): "How the fuzzy conditions take the rate term: \"vertices\" (exact), \"slack\" (the "
+                            "published bound), \"auto\" (vertices up to 16 of them).",
     ("gains", "membership_rate"): "phi: the assumed bound |dh_k/dt| <= phi_k (a number, one per rule, or "
                                   "\"max\"), with lyapunov = \"fuzzy\".",
     ("reference", "rate"): "rho (m/s): the validation's setpoints ramp from 0 at this rate, at most "
@@ -134,6 +139,8 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
                                 "(friction-bounds).",
     ("certificate", "lyapunov"): "\"fuzzy\" certifies rule-wise LQR gains with a fuzzy Lyapunov function.",
     ("certificate", "membership_rate"): "phi, as in [gains], for the fuzzy Lyapunov certificate.",
+    ("certificate", "lyapunov_degree"): "g, as in [gains], for the fuzzy Lyapunov certificate of rule-wise LQR gains.",
+    ("certificate", "rate_term"): "As in [gains], for the fuzzy Lyapunov certificate.",
     ("validation", "setpoints"): "Servo: the position setpoints (m), one run each.",
     ("validation", "initial_states"): "A list of initial states (each a list, one value per state); left out, the "
                                       "runs start on the boundary of the certified set.",
@@ -172,6 +179,7 @@ _SPECS = {"plant": PlantSpec, "model": ModelSpec, "gains": GainsSpec, "certifica
 #: defaults the loader takes from elsewhere than the dataclass
 _DEFAULTS = {("certificate", "relaxation"): "that of [gains]", ("certificate", "degree"): "that of [gains]",
              ("certificate", "lyapunov"): "that of [gains]", ("certificate", "membership_rate"): "that of [gains]",
+             ("certificate", "lyapunov_degree"): "that of [gains]", ("certificate", "rate_term"): "that of [gains]",
              ("model", "type"): "required", ("gains", "method"): "required", ("robustness", "grid"): "required",
              ("", "name"): "the file's stem", ("validation", "initial_states"): "the certified set's boundary",
              ("validation", "step"): "1e-4 (rk4)", ("measurement", "outputs"): "required",
@@ -180,6 +188,7 @@ _DEFAULTS = {("certificate", "relaxation"): "that of [gains]", ("certificate", "
 #: allowed values of keys that CHOICES does not list
 _EXTRA_CHOICES = {("gains", "relaxation"): tuple(RELAXATIONS), ("certificate", "relaxation"): tuple(RELAXATIONS),
                   ("gains", "lyapunov"): LYAPUNOV, ("certificate", "lyapunov"): LYAPUNOV,
+                  ("gains", "rate_term"): RATE_TERMS, ("certificate", "rate_term"): RATE_TERMS,
                   ("certificate", "compare"): ("pid", "rulewise-lqr")}
 
 

@@ -31,8 +31,9 @@ Layout::
     [reference]    rate = rho (servo): the validation's setpoints move from 0 as a SetpointRamp at
                    |r'| = rho (at most model.setpoint_rate, the rate the certificate covers)
     [certificate]  relaxation; degree; decay_rate; output (a state name); compare = ["pid", "rulewise-lqr"];
-                   lyapunov = "quadratic" | "fuzzy" and membership_rate = phi | [phi_k] | "max" (also in
-                   [gains] for a synthesis; see tsfuzzy.design.toolbox_keys)
+                   lyapunov = "quadratic" | "fuzzy" and membership_rate = phi | [phi_k] | "max",
+                   lyapunov_degree = g, rate_term = "auto" | "vertices" | "slack" (also in [gains] for a
+                   synthesis; see tsfuzzy.design.toolbox_keys)
     [validation]   setpoints = [...] (servo); initial_states = [[...], ...]; t_final; method; step (rk4 only,
                    default 1e-4 s); n_points; u_max (actuator limit in the simulations; default
                    gains.saturation, the certified limit)
@@ -75,7 +76,7 @@ from .factory import parse_factory
 from .robustness import RobustnessSpec, check_robustness, parse_robustness
 from .measurement import MEASUREMENT_KEYS, MeasurementSpec, check_measurement, parse_measurement
 from .uncertainty import PARAMETER_NAMES, UNCERTAINTY_KEYS, UncertaintySpec, parse_uncertainty
-from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_hinf, parse_lyapunov
+from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_fuzzy_form, parse_hinf, parse_lyapunov
 
 from .._validation import MAX_DEGREE  # the library-wide limit on Polya degrees
 
@@ -89,9 +90,11 @@ ALLOWED = {
     "model": {"type", "region", "points", "membership", "theta_max_deg", "omega_max", "setpoint_rate",
               "velocity_bound", "dt"},
     "gains": {"method", "Q", "R", "relaxation", "degree", "decay_rate", "input_bound", "x0", "phi", "saturation",
-              "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate", "sampling_period"},
+              "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate", "sampling_period",
+              "lyapunov_degree", "rate_term"},
     "reference": {"rate"},
-    "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate"},
+    "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate",
+                    "lyapunov_degree", "rate_term"},
     "validation": {"setpoints", "initial_states", "t_final", "method", "step", "n_points", "u_max"},
     "robustness": {"grid", "executor", "workers"},
     "uncertainty": set(PARAMETER_NAMES) | set(UNCERTAINTY_KEYS),
@@ -226,6 +229,8 @@ class GainsSpec:
     lyapunov: str = "quadratic"  # or "fuzzy" (with membership_rate)
     membership_rate: object = None  # phi: a number, one per rule, or "max"
     sampling_period: float | None = None  # T: a held law on the continuous model, gaps <= T
+    lyapunov_degree: int | None = None  # g: P(h) a polynomial of degree g (lyapunov = "fuzzy")
+    rate_term: str = "auto"  # how the fuzzy conditions take the rate term: "auto", "vertices" or "slack"
 
 
 @dataclass(frozen=True)
@@ -242,6 +247,8 @@ class CertificateSpec:
     compare: tuple = ()
     lyapunov: str = "quadratic"
     membership_rate: object = None
+    lyapunov_degree: int | None = None
+    rate_term: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -338,6 +345,8 @@ def load_design(path) -> DesignSpec:
                       g.get("gain_bound", float, None, positive=True), g.get("scale", bool, True),
                       g.get("objective", str), parse_hinf(g), lyapunov, membership_rate,
                       g.get("sampling_period", float, None, positive=True))
+    lyapunov_degree, rate_term = parse_fuzzy_form(g, gains.lyapunov)
+    gains = replace(gains, lyapunov_degree=lyapunov_degree, rate_term=rate_term)
     if gains.method != "synthesis" and (gains.Q is None or gains.R is None):
         raise g._err("Q", "and gains.R are required for "
                      + ("rule-wise LQR" if gains.method == "rulewise-lqr" else "a guaranteed-cost design"))
@@ -346,6 +355,8 @@ def load_design(path) -> DesignSpec:
                            c.get("degree", int, gains.degree, minimum=0, maximum=MAX_DEGREE),
                            c.number_or_max("decay_rate"), c.get("output", str), tuple(c.get("compare", list, [])),
                            *parse_lyapunov(c, (gains.lyapunov, gains.membership_rate)))
+    cert = replace(cert, **dict(zip(("lyapunov_degree", "rate_term"), parse_fuzzy_form(
+        c, cert.lyapunov, (gains.lyapunov_degree, gains.rate_term)))))
     for item in cert.compare:
         if item not in ("pid", "rulewise-lqr"):
             raise c._err("compare", f"items must be 'pid' or 'rulewise-lqr', got {item!r}")

@@ -46,13 +46,17 @@ it refuses, by name, every key these designs would not use:
   ``friction-bounds``, not ``model.dt``). The validation judges
   V(x(t)) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts
   in the reported ellipsoid, and the assumed rate bound along it.
+  ``lyapunov_degree = g`` (1..30) takes P(h) a polynomial of degree g in the
+  memberships (with ``relaxation = "polya"`` and ``degree = d``, Pólya's test
+  of degree d); ``rate_term = "auto" | "vertices" | "slack"`` how the rate
+  term enters (:func:`tsfuzzy.certify`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["check_toolbox_keys", "parse_hinf", "parse_lyapunov", "COST_KEYS", "OBJECTIVES", "DISCRETE_RELAXATIONS",
+__all__ = ["check_toolbox_keys", "parse_hinf", "parse_lyapunov", "parse_fuzzy_form", "RATE_TERMS", "COST_KEYS", "OBJECTIVES", "DISCRETE_RELAXATIONS",
            "LYAPUNOV"]
 
 #: the ``[gains]`` keys a guaranteed-cost design uses
@@ -254,6 +258,23 @@ def parse_lyapunov(r: Any, default: tuple = ("quadratic", None)) -> tuple:
     return lyap, (tuple(float(x) for x in items) if isinstance(v, list) else float(v))
 
 
+#: ``rate_term`` values (:func:`tsfuzzy.certify`)
+RATE_TERMS = ("auto", "vertices", "slack")
+
+
+def parse_fuzzy_form(r: Any, lyapunov: str, default: tuple = (None, "auto")) -> tuple:
+    """``(lyapunov_degree, rate_term)`` of a ``[gains]`` or ``[certificate]`` reader (with ``lyapunov = "fuzzy"``
+    only: refused otherwise)."""
+    degree = r.get("lyapunov_degree", int, default[0], minimum=1, maximum=30)
+    term = r.get("rate_term", str, default[1])
+    if term not in RATE_TERMS:
+        raise r._err("rate_term", f"must be one of {list(RATE_TERMS)}, got {term!r}")
+    for key in ("lyapunov_degree", "rate_term"):
+        if r.given(key) and lyapunov != "fuzzy":
+            raise r._err(key, "applies to lyapunov = 'fuzzy' only (the form of the fuzzy Lyapunov conditions)")
+    return degree, term
+
+
 def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
     """Refuse what a fuzzy-Lyapunov design would not use (see the module notes)."""
     gs, cs = spec.gains, spec.certificate
@@ -272,6 +293,10 @@ def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
         raise c._err("lyapunov", f"/ membership_rate = {(cs.lyapunov, cs.membership_rate)!r} does not apply to a "
                                  "synthesis design: its certificate is the synthesis's own (gains: "
                                  f"{(gs.lyapunov, gs.membership_rate)!r}); set them in [gains] instead")
+    for key in ("lyapunov_degree", "rate_term"):
+        if method == "synthesis" and c.given(key) and getattr(cs, key) != getattr(gs, key):
+            raise c._err(key, f"= {getattr(cs, key)!r} does not apply to a synthesis design: its certificate is the "
+                              f"synthesis's own (gains.{key} = {getattr(gs, key)!r}); set it in [gains] instead")
     if spec.model.type == "friction-bounds":
         raise m._err("type", "= 'friction-bounds' has a disturbance E w, which the fuzzy-Lyapunov certificate does "
                              "not cover (it states V' < 0 for w = 0); use lyapunov = 'quadratic'")
@@ -280,15 +305,24 @@ def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
                                       "continuous-time)")
     r = g if fuzzy == "gains" else c
     relaxation = gs.relaxation if fuzzy == "gains" else cs.relaxation
-    if relaxation != "wtg1996":
+    polynomial = (gs if fuzzy == "gains" else cs).lyapunov_degree is not None
+    if relaxation != "wtg1996" and not (polynomial and relaxation == "polya"):
         raise r._err("relaxation", f"= {relaxation!r} has no fuzzy-Lyapunov form here; the fuzzy LMIs are imposed "
-                                   "by their cubic coefficients (use 'wtg1996', the default)")
+                                   "by their cubic coefficients (use 'wtg1996', the default), or with "
+                                   "lyapunov_degree by Pólya's test ('polya' with degree = d)")
+    if polynomial and (gs if fuzzy == "gains" else cs).rate_term == "slack":
+        raise r._err("rate_term", "= 'slack' has no polynomial form: lyapunov_degree checks the rate term at its "
+                                  "vertices; leave rate_term at 'auto'")
     if fuzzy == "gains":
         for key in _NOT_WITH_FUZZY:
+            if key == "degree" and polynomial and relaxation == "polya":
+                continue
             if g.given(key):
                 raise g._err(key, "does not apply with lyapunov = 'fuzzy': the fuzzy-Lyapunov LMIs are not "
                                   "combined with other requirements")
     for key in ("decay_rate", "degree", "output"):
+        if key == "degree" and cs.lyapunov_degree is not None and cs.relaxation == "polya":
+            continue
         if c.given(key):
             raise c._err(key, "does not apply with lyapunov = 'fuzzy' (the fuzzy-Lyapunov certificate states "
                               "V' < 0 only)")

@@ -117,7 +117,7 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "rate_term": {"enum": ["vertices"]}, "membership_rate": _VECTOR, "level": _NUMBER,
             "region_level": _NUMBER, "sampled_max_rate": _VECTOR, "sample_points": {"type": "integer"},
             "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"}, "reference": {"type": "string"}},
-            optional=_RATE_PROOF)},
+            optional=dict(_RATE_PROOF, M=_MATRIX, N=_MATRIX, mu=_NUMBER))},
                 "fuzzy Lyapunov function with P(h) = sum_alpha h^alpha P_k (P_k one per row of exponents), "
                 "assuming |dh_k/dt| <= membership_rate_k")]}),
     "input_bound": _nullable(_strict(_REQUESTED, "max |u| on the ellipsoid, a promise of the linear gain")),

@@ -32,7 +32,7 @@ from ....lmi.solvers import solve
 from ...core.search import record, refine, rule_scalings, widen
 from .lmis import FuzzySolution, rate_terms, rate_vertices, recheck_fuzzy, triples
 
-__all__ = ["search", "max_rate", "why_not", "MUS", "VAR_MAX"]
+__all__ = ["search", "max_rate", "why_not", "take_point", "MUS", "VAR_MAX"]
 
 #: the Finsler multipliers N = mu M of the synthesis, tried in turn (a line search, Mozelli et al. 2009)
 MUS = tuple(float(v) for v in np.logspace(-3, 1, 9))
@@ -293,6 +293,29 @@ def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
         + f", with P_k <= I and |entries| <= {VAR_MAX:g}: no V = x^T (sum_k h_k P_k) x of these conditions "
         "exists for these rate bounds within those bounds"), "(with the normalization of the solve)")
     return out
+
+
+def take_point(out: dict, outcome, t: float | None, solution, recheck, scaling) -> bool:
+    """Enter one solve in a search's log ``out``; when it gave a point with margin t > 0, map it back
+    (``solution()``; a singular matrix skips it) and re-check it (``recheck(sol)`` -> passed, worst, rows).
+    True when it passed (``out["found"]`` is then set)."""
+    record(out, outcome)
+    out["solves"] += 1
+    if t is None or outcome.group not in ("solution", "inaccurate"):
+        out["infeasible"] += outcome.group == "infeasible"
+        return False
+    out["best_t"] = max(out.get("best_t", -np.inf), t)
+    if t <= 0:
+        return False
+    try:
+        sol = solution()
+    except np.linalg.LinAlgError:
+        return False
+    passed, worst, rows = recheck(sol)
+    out.update(last=sol, worst=worst, rows=rows)
+    if passed:
+        out["found"] = dict(solution=sol, worst=worst, rows=rows, scaling=scaling)
+    return bool(passed)
 
 
 def why_not(out: dict, tolerance: float, infeasible: str, form: str) -> str:

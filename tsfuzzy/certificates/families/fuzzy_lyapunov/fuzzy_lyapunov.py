@@ -204,12 +204,17 @@ def _record(sol) -> tuple[dict, str, str, str]:
     name of the matrices whose ellipsoids cover Omega_c."""
     if isinstance(sol, PolynomialSolution):
         fm = sol.P
-        return ({"P_k": fm.coefficients.tolist(), "exponents": fm.exponents.tolist(), "hull": fm.hull.tolist(),
-                 "lyapunov_degree": sol.form.degree, "polya_degree": sol.form.polya, "rate_term": "vertices"},
+        own = {"P_k": fm.coefficients.tolist(), "exponents": fm.exponents.tolist(), "hull": fm.hull.tolist(),
+               "lyapunov_degree": sol.form.degree, "polya_degree": sol.form.polya, "rate_term": "vertices"}
+        if sol.M is not None:
+            own.update(M=np.asarray(sol.M).tolist(), N=np.asarray(sol.N).tolist(), mu=sol.mu)
+        return (own,
                 "x^T P(h(x)) x (P(h) = sum_alpha h^alpha P_alpha, degree "
                 f"{sol.form.degree} in h)",
                 f"conditions: {sol.form.label} ({len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, "
-                "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)",
+                "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)"
+                + ("" if sol.M is None else f"; synthesis: the dilated LMIs with Finsler multipliers M = -Y^-T, "
+                   f"N = mu M, mu = {sol.mu:.3g} (line search), re-checked in the analysis form"),
                 "P_k the hull matrices of P(h), so that P(h) lies in their convex hull")
     if sol.vertices is None:
         note = ("conditions: Tanaka, Hori & Wang 2003 with the slack R and Finsler multipliers M, N (Mozelli et "
@@ -307,11 +312,6 @@ def _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis: bool):
             raise ParameterError("relaxation='polya' with lyapunov='fuzzy' is the Pólya degree of the polynomial "
                                  "conditions: give lyapunov_degree=g too (g = 1: P(h) = sum_k h_k P_k)")
         return None
-    if synthesis:
-        raise ParameterError(
-            f"lyapunov_degree={lyapunov_degree!r} is implemented for analysis (certify with the gains given); "
-            "synthesis of gains with a polynomial P(h) is not: synthesize with lyapunov='fuzzy' and the default "
-            "conditions (lyapunov_degree=None), then certify those gains with lyapunov_degree=g")
     if rel not in ("wtg1996", "polya"):
         raise ParameterError(f"with lyapunov='fuzzy' the relaxation is 'wtg1996' (the default: Pólya degree 0) or "
                              f"'polya' with degree=d; got {relaxation!r}")
@@ -369,8 +369,16 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
     prob = dict(_problem(ts, K, setup, args), rate_term=term)
-    search_at = (lambda p, rates, tol: search(p, rates, tol)) if form is None else \
-        (lambda p, rates, tol: search_polynomial(p, rates, tol, form))
+    if form is None:
+        search_at = search
+    elif synthesis:
+        from .polynomial_synthesis import search_polynomial_synthesis
+
+        def search_at(p, rates, tol):
+            return search_polynomial_synthesis(p, rates, tol, form)
+    else:
+        def search_at(p, rates, tol):
+            return search_polynomial(p, rates, tol, form)
     rate_max = None
     if isinstance(phi, str):
         res = max_rate(prob, args.tolerance, search_at=search_at)

@@ -27,7 +27,8 @@ L_v(h) (sum_k h_k)^d is < 0, every coefficient of P(h) (sum_k h_k)^d, over
 its multinomial weight, is > 0 (the latter are the matrices whose convex
 hull holds P(h), used for the region). Monomials of rules that never fire
 together are identically 0 and dropped, from P(h) too. The conditions are
-linear in the P_alpha (the gains are given: analysis). Raising g or d
+linear in the P_alpha (the gains are given: analysis; the synthesis of PDC
+gains with a polynomial P(h) is :mod:`.polynomial_synthesis`). Raising g or d
 never loses a certificate. Tognetti, Oliveira & Peres 2011 take polynomial
 P(h) with Pólya relaxations the same way; they bound the rate term as
 Tanaka et al. do, where here it is checked at its vertices.
@@ -61,9 +62,9 @@ from ....exceptions import ParameterError
 from ....lmi import simplex_polynomial as sp
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....lmi.direct import VarSpec, sym, transpose
-from ...core.search import record, rule_scalings
+from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
-from .build import why_not
+from .build import take_point, why_not
 from .lmis import rate_vertices
 
 __all__ = ["PolynomialForm", "PolynomialSolution", "rate_vertices", "closed_loop", "conditions",
@@ -99,13 +100,17 @@ class PolynomialForm:
 
 @dataclass(frozen=True, eq=False)
 class PolynomialSolution:
-    """A solved point in user coordinates: P(h), the gains K_j, the rates phi and the margin t."""
+    """A solved point in user coordinates: P(h), the gains K_j, the rates phi and the margin t (and, from a
+    synthesis, its Finsler multipliers M, N = mu M: :mod:`.polynomial_synthesis`)."""
 
     P: FuzzyMatrix
     K: np.ndarray
     phi: np.ndarray
     t: float | None
     form: PolynomialForm
+    M: np.ndarray | None = None  # the Finsler multipliers of a synthesis (M = -Y^-T, N = mu M), else None
+    N: np.ndarray | None = None
+    mu: float | None = None
 
 
 def closed_loop(A, B, K, magnitude: bool = False) -> tuple[dict, int]:
@@ -263,19 +268,9 @@ def search_polynomial(prob: dict, phi: np.ndarray, tolerance: float, form: Polyn
     check_size(prob, form, len(vertices))
     for sc in rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"]):
         values, outcome = _solve(prob, sc, vertices, form)
-        record(out, outcome)
-        out["solves"] += 1
-        if values is None:
-            out["infeasible"] += outcome.group == "infeasible"
-            continue
-        out["best_t"] = max(out.get("best_t", -np.inf), values["t"])
-        if values["t"] <= 0:
-            continue
-        sol = solution_of(prob, values, sc, phi, form)
-        passed, worst, rows = recheck_polynomial(prob, sol, tolerance, sc.state)
-        out.update(last=sol, worst=worst, rows=rows)
-        if passed:
-            out["found"] = dict(solution=sol, worst=worst, rows=rows, scaling=sc)
+        if take_point(out, outcome, None if values is None else values["t"],
+                      lambda: solution_of(prob, values or {}, sc, phi, form),
+                      lambda sol: recheck_polynomial(prob, sol, tolerance, sc.state), sc):
             return out
     out["why"] = why_not(out, tolerance, (
         f"the solver proved the polynomial fuzzy Lyapunov LMIs ({form.label}) infeasible (solver: "
