@@ -105,7 +105,10 @@ def finsler_conditions(A, B, K, P: dict, M, N, vertices, form: PolynomialForm, p
     """
     r = len(A)
     D = _degree(form)
-    ab = np.abs if magnitude else (lambda X: X)
+
+    def ab(X: Any) -> Any:
+        return np.abs(X) if magnitude else X
+
     A_, B_, K_ = [ab(np.asarray(X, dtype=float)) for X in A], [ab(np.asarray(X, dtype=float)) for X in B], \
         [ab(np.asarray(X, dtype=float)) for X in K]
     G = _pdc(A_, [-b for b in B_], K_) if magnitude else _pdc(A_, B_, K_)  # |A_i| + |B_i| |K_j| for magnitudes
