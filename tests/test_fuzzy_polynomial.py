@@ -261,3 +261,19 @@ def test_four_rules_with_product_memberships():
     cert = certify(0.5, 2, 1, four_rules())
     assert cert.verified, cert.reasons
     assert "6 vertices" in " ".join(cert.reasons)
+
+
+def test_synthesis_region_does_not_depend_on_the_state_units():
+    """x2 in thousandths (A' = D A D^-1, B' = D B, the region scaled): the same certified set, in the new units
+    (the synthesis scales the states by the region's half-widths first; without that the set had collapsed to
+    |x1| <= 0.003)."""
+    ts = __import__("tsfuzzy.models.literature", fromlist=["x"]).thw2003_model(actuated=True)
+    D = np.diag([1.0, 1000.0, 1.0])
+    rules = [(D @ np.asarray(A) @ np.linalg.inv(D), D @ np.asarray(B)) for A, B in zip(ts.As, ts.Bs)]
+    ts_mm = tsf.TSModel.from_matrices(rules, memberships=ts.memberships,
+                                      region={"x1": (-1.0, 1.0), "x2": (-1000.0, 1000.0), "x3": (-1.0, 1.0)})
+    opts = dict(lyapunov="fuzzy", membership_rate=8.0, lyapunov_degree=3, relaxation="polya", degree=3)
+    a, b = tsf.synthesize(ts, **opts).certificate, tsf.synthesize(ts_mm, **opts).certificate
+    assert a.verified and b.verified
+    ea, eb = a.region_of_attraction["extents"], b.region_of_attraction["extents"]
+    assert eb["x1"] == pytest.approx(ea["x1"], rel=1e-3) and eb["x2"] == pytest.approx(1000 * ea["x2"], rel=1e-3)

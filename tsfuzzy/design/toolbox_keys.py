@@ -293,8 +293,12 @@ def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
         raise c._err("lyapunov", f"/ membership_rate = {(cs.lyapunov, cs.membership_rate)!r} does not apply to a "
                                  "synthesis design: its certificate is the synthesis's own (gains: "
                                  f"{(gs.lyapunov, gs.membership_rate)!r}); set them in [gains] instead")
+    def resolved(spec_: Any, key: str) -> Any:  # with lyapunov_degree, "auto" is "vertices" (the only form)
+        value = getattr(spec_, key)
+        return "vertices" if key == "rate_term" and value == "auto" and spec_.lyapunov_degree is not None else value
+
     for key in ("lyapunov_degree", "rate_term"):
-        if method == "synthesis" and c.given(key) and getattr(cs, key) != getattr(gs, key):
+        if method == "synthesis" and c.given(key) and resolved(cs, key) != resolved(gs, key):
             raise c._err(key, f"= {getattr(cs, key)!r} does not apply to a synthesis design: its certificate is the "
                               f"synthesis's own (gains.{key} = {getattr(gs, key)!r}); set it in [gains] instead")
     if spec.model.type == "friction-bounds":

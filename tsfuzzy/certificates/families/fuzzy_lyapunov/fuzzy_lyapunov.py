@@ -123,6 +123,11 @@ def _problem(ts, K, setup, args) -> dict:
                 max_active=int(setup.max_active), solver=args.solver, scale=args.scale)
 
 
+def _region_widths(ts) -> np.ndarray:
+    """Per state, min(-lo, hi) of the model's region (1 for a state it does not bound)."""
+    return np.array([min(-ts.region[s][0], ts.region[s][1]) if s in ts.region else 1.0 for s in ts.state_names])
+
+
 def _fmt(v) -> str:
     return "[" + ", ".join(f"{float(x):.4g}" for x in np.ravel(v)) + "]"
 
@@ -214,7 +219,9 @@ def _record(sol) -> tuple[dict, str, str, str]:
                 f"conditions: {sol.form.label} ({len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, "
                 "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)"
                 + ("" if sol.M is None else f"; synthesis: the dilated LMIs with Finsler multipliers M = -Y^-T, "
-                   f"N = mu M, mu = {sol.mu:.3g} (line search), re-checked in the analysis form"),
+                   f"N = mu M, mu = {sol.mu:.3g} (line search), re-checked in the analysis form")
+                + ("; Pólya degree 0: relaxation='polya' with degree=d (d = g is a good start) usually certifies "
+                   "a larger phi" if sol.form.polya == 0 and sol.form.degree > 1 else ""),
                 "P_k the hull matrices of P(h), so that P(h) lies in their convex hull")
     if sol.vertices is None:
         note = ("conditions: Tanaka, Hori & Wang 2003 with the slack R and Finsler multipliers M, N (Mozelli et "
@@ -368,7 +375,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
-    prob = dict(_problem(ts, K, setup, args), rate_term=term)
+    prob = dict(_problem(ts, K, setup, args), rate_term=term, region_widths=_region_widths(ts))
     if form is None:
         search_at = search
     elif synthesis:

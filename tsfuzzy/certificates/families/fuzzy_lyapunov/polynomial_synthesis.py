@@ -49,6 +49,7 @@ from ....exceptions import ParameterError
 from ....lmi import simplex_polynomial as sp
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....lmi.direct import VarSpec, bmat_any, sym, transpose
+from ....lmi.scaling import Scaling
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .build import MUS, VAR_MAX, take_point, why_not
@@ -184,6 +185,19 @@ def _synthesis_lmis(A, B, v: dict, exps, names, vertices, form: PolynomialForm, 
     return out
 
 
+def _scalings(prob: dict) -> list:
+    """The region's half-widths as the state scaling first (the level set must fit the region, so a state in
+    other units than the others would otherwise get almost no room), then :func:`.core.search.rule_scalings`."""
+    out = []
+    widths = prob.get("region_widths")
+    if prob["scale"] and widths is not None:
+        out.append(Scaling(np.asarray(widths, dtype=float), np.ones(prob["m"]), "region half-widths"))
+    for sc in rule_scalings(prob["A"], prob["B"], None, enabled=prob["scale"]):
+        if not any(sc.same_as(o) for o in out):
+            out.append(sc)
+    return out
+
+
 def _check_size(prob: dict, form: PolynomialForm, nvert: int) -> None:
     count = nvert * sp.term_count(_degree(form) + form.polya, prob["r"]) + \
         sp.term_count(form.degree + form.polya, prob["r"])
@@ -226,7 +240,7 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
     names = {a: "Pt" + "_".join(map(str, a)) for a in exps}
     specs = [VarSpec(names[a], (n, n), True) for a in exps] + [VarSpec("Y", (n, n))]
     specs += [VarSpec(f"Z{j}", (m, n)) for j in range(nz)] + [VarSpec("t", ())]
-    for sc in rule_scalings(prob["A"], prob["B"], None, enabled=prob["scale"]):
+    for sc in _scalings(prob):
         d, s = sc.state, sc.input
         A = list(prob["A"] / d[None, :, None] * d[None, None, :])
         B = list(prob["B"] / d[None, :, None] * s[None, None, :])
