@@ -56,6 +56,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..certificates.families.fuzzy_lyapunov.lmis import RATE_TERMS  # the values certify takes
+
 __all__ = ["check_toolbox_keys", "parse_hinf", "parse_lyapunov", "parse_fuzzy_form", "RATE_TERMS", "COST_KEYS", "OBJECTIVES", "DISCRETE_RELAXATIONS",
            "LYAPUNOV"]
 
@@ -258,8 +260,6 @@ def parse_lyapunov(r: Any, default: tuple = ("quadratic", None)) -> tuple:
     return lyap, (tuple(float(x) for x in items) if isinstance(v, list) else float(v))
 
 
-#: ``rate_term`` values (:func:`tsfuzzy.certify`)
-RATE_TERMS = ("auto", "vertices", "slack")
 
 
 def parse_fuzzy_form(r: Any, lyapunov: str, default: tuple = (None, "auto")) -> tuple:

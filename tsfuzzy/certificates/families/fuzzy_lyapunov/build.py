@@ -32,7 +32,7 @@ from ....lmi.solvers import solve
 from ...core.search import record, refine, rule_scalings, widen
 from .lmis import FuzzySolution, rate_terms, rate_vertices, recheck_fuzzy, triples
 
-__all__ = ["search", "max_rate", "why_not", "take_point", "MUS", "VAR_MAX"]
+__all__ = ["search", "max_rate", "why_not", "take_point", "new_log", "scaled_rules", "MUS", "VAR_MAX"]
 
 #: the Finsler multipliers N = mu M of the synthesis, tried in turn (a line search, Mozelli et al. 2009)
 MUS = tuple(float(v) for v in np.logspace(-3, 1, 9))
@@ -41,7 +41,8 @@ VAR_MAX = 1e4
 
 
 
-def _scaled(prob: dict, sc) -> tuple:
+def scaled_rules(prob: dict, sc) -> tuple:
+    """(A~, B~, K~) of the module notes in the scaling ``sc`` (K~ None without gains)."""
     d, s = sc.state, sc.input
     A = prob["A"] / d[None, :, None] * d[None, None, :]
     B = prob["B"] / d[None, :, None] * s[None, None, :]
@@ -61,13 +62,11 @@ def _groups(prob: dict) -> list:
     return out
 
 
-def _slack(prob: dict, P: list, n: int) -> tuple:
-    """The slack R of the slack form (a cvxpy variable), or 0 for the vertex form; and a new constraint list."""
+def _slack(prob: dict, n: int):
+    """The slack R of the slack form (a cvxpy variable), or 0 for the vertex form."""
     import cvxpy as cp
 
-    if prob.get("vertices") is None:
-        return cp.Variable((n, n), symmetric=True, name="R"), []
-    return np.zeros((n, n)), []
+    return cp.Variable((n, n), symmetric=True, name="R") if prob.get("vertices") is None else np.zeros((n, n))
 
 
 def _rate_variables(prob: dict, P: list, R, phi, n: int, cons: list) -> list:
@@ -103,9 +102,10 @@ def _analysis(prob: dict, sc, phi: np.ndarray) -> dict:
     import cvxpy as cp
 
     n, r = prob["n"], prob["r"]
-    A, B, K = _scaled(prob, sc)
+    A, B, K = scaled_rules(prob, sc)
     P = [cp.Variable((n, n), symmetric=True, name=f"P{k}") for k in range(r)]
-    R, cons = _slack(prob, P, n)
+    R = _slack(prob, n)
+    cons: list = []
     M = cp.Variable((n, n), name="M")
     N = cp.Variable((n, n), name="N")
     G = [[A[i] - B[i] @ K[0 if K.shape[0] == 1 else j] for j in range(r)] for i in range(r)]
@@ -129,9 +129,10 @@ def _synthesis(prob: dict, sc, phi: np.ndarray, mu: float) -> dict:
     import cvxpy as cp
 
     n, m, r = prob["n"], prob["m"], prob["r"]
-    A, B, _ = _scaled(prob, sc)
+    A, B, _ = scaled_rules(prob, sc)
     P = [cp.Variable((n, n), symmetric=True, name=f"Pt{k}") for k in range(r)]
-    R, cons = _slack(prob, P, n)
+    R = _slack(prob, n)
+    cons: list = []
     Y = cp.Variable((n, n), name="Y")
     Z = [cp.Variable((m, n), name=f"Z{j}") for j in range(1 if prob["common"] else r)]
     t = cp.Variable(name="t")
@@ -158,7 +159,7 @@ def _direct(prob: dict, sc, phi: np.ndarray, mu: float | None) -> dict:
     from ....lmi.direct import Slot, VarSpec, bmat_any, transpose
 
     n, m, r = prob["n"], prob["m"], prob["r"]
-    A, B, K = _scaled(prob, sc)
+    A, B, K = scaled_rules(prob, sc)
     synthesis = mu is not None
     nz = (1 if prob["common"] else r) if synthesis else 0
     slack = prob.get("vertices") is None
@@ -250,32 +251,15 @@ def _scalings(prob: dict) -> list:
     return rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"], synthesis="candidates")
 
 
-def _attempt(prob: dict, built: dict, tolerance: float, out: dict) -> FuzzySolution | None:
-    """Solve ``built`` as parametrized now; the re-checked point in user coordinates when it passes."""
-    o = _solve(prob, built)
-    record(out, o)
-    if o.group not in ("solution", "inaccurate") or built["t"].value is None:
-        out["infeasible"] += o.group == "infeasible"
-        return None
-    out["best_t"] = max(out.get("best_t", -np.inf), float(built["t"].value))
-    if float(built["t"].value) <= 0:
-        return None
-    try:
-        sol = _user(prob, built)
-    except np.linalg.LinAlgError:
-        return None
-    passed, worst, rows = recheck_fuzzy(prob, sol, tolerance, built["sc"].state)
-    out.update(last=sol, worst=worst, rows=rows)
-    if passed:
-        out["found"] = dict(solution=sol, worst=worst, rows=rows, scaling=built["sc"])
-        return sol
-    return None
+def new_log() -> dict[str, Any]:
+    """A search's log before its first solve (:func:`take_point` fills it)."""
+    return {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0, "infeasible": 0,
+            "solves": 0}
 
 
 def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
     """The first re-checked point for the rates ``phi``: per scaling (and, synthesizing, per mu in :data:`MUS`)."""
-    out: dict[str, Any] = {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0,
-                           "infeasible": 0, "solves": 0}
+    out = new_log()
     synthesis = prob["K"] is None
     prob = dict(prob, vertices=rate_vertices(phi) if prob.get("rate_term") == "vertices" else None)
     for sc in _scalings(prob):
@@ -284,8 +268,10 @@ def search(prob: dict, phi: np.ndarray, tolerance: float) -> dict:
                 built = _direct(prob, sc, phi, mu)
             else:
                 built = _synthesis(prob, sc, phi, mu) if mu is not None else _analysis(prob, sc, phi)
-            out["solves"] += 1
-            if _attempt(prob, built, tolerance, out) is not None:
+            outcome = _solve(prob, built)
+            t = None if built["t"].value is None else float(built["t"].value)
+            if take_point(out, outcome, t, lambda: _user(prob, built),
+                          lambda sol: recheck_fuzzy(prob, sol, tolerance, built["sc"].state), built["sc"]):
                 return out
     out["why"] = why_not(out, tolerance, (
         f"the solver proved the fuzzy Lyapunov LMIs infeasible (solver: {out['solver_status']}) in every scaling"

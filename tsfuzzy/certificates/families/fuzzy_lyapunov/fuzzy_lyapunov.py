@@ -147,7 +147,7 @@ def _region_claims(ts, sol) -> dict:
     decides the (conditional) level, kept below every level where the proof found a point breaking the bound.
     """
     from .rate_proof import proved_level
-    from .region import inner_matrix, lyapunov_values, rate_level, region_level
+    from .region import inner_matrix, lyapunov_value_at, rate_level, region_level
 
     c_region = region_level(ts, sol.P)
     P_hi, hi_margin = inner_matrix(sol.P)
@@ -162,23 +162,15 @@ def _region_claims(ts, sol) -> dict:
         return claims(lv if not structured else rate_level(ts, sol.P, sol.K, sol.phi, c_region))
     ratio = float(np.max(np.asarray(lv["max_rates"]) / sol.phi))
     proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"], ratio)
-    refuted = [a for a in attempts if a.status == "refuted"]
-    # a level holding a refuted point (V(point) <= c) cannot be certified, proved or not
-    cap = min([float(lyapunov_values(ts, sol.P, a.point[None])[0]) for a in refuted], default=np.inf)
+    # each refuted point with V there: a level c >= V(point) holds it and cannot be certified, proved or not
+    refuted = [(lyapunov_value_at(ts, sol.P, a.point), a) for a in attempts if a.status == "refuted"]
+    cap = min((v for v, _ in refuted), default=np.inf)
     if proof is not None and proof.level < cap:
         return dict(claims(lv), proof=proof, attempts=attempts, level=proof.level)
     out = dict(claims(rate_level(ts, sol.P, sol.K, sol.phi, c_region)), attempts=attempts)
     if refuted and out["ok"]:  # the sample missed what the proof found: no level rests on that sample
-        out.update(refuted=min(refuted, key=lambda a: float(lyapunov_values(ts, sol.P, a.point[None])[0])),
-                   ok=False)
+        out.update(refuted=min(refuted, key=lambda va: va[0]), ok=False)
     return out
-
-
-def lyapunov_values_of(ts, P, x) -> float:
-    """V(x) at one point."""
-    from .region import lyapunov_values
-
-    return float(lyapunov_values(ts, P, np.asarray(x, dtype=float)[None])[0])
 
 
 def _proof_text(rg: dict) -> str:
@@ -337,9 +329,10 @@ def _rate_term(ts, rate_term, phi, form) -> str:
     """"vertices" or "slack" (see :func:`.lmis.rate_terms`) for the option ``rate_term``."""
     from ....exceptions import ParameterError
 
-    if not isinstance(rate_term, str) or rate_term.lower() not in ("auto", "vertices", "slack"):
-        raise ParameterError(f'rate_term must be "auto" (the default), "vertices" or "slack", got {rate_term!r}')
-    choice = rate_term.lower()
+    from ...._validation import check_choice
+    from .lmis import RATE_TERMS
+
+    choice = check_choice("rate_term", rate_term, RATE_TERMS, normalize=str.lower)
     if form is not None:
         if choice == "slack":
             raise ParameterError('rate_term="slack" has no polynomial form: lyapunov_degree=g checks the rate term '
@@ -405,9 +398,8 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     if not rg["ok"] or not rg["hi_margin"] > 0:
         why = _rate_failure(ts, sol, rg) if not rg["ok"] else "the inner ellipsoid P_hi >= P_k failed its check"
         if rg["refuted"] is not None:
-            a = rg["refuted"]
+            v_point, a = rg["refuted"]
             point = ", ".join(f"{s} = {v:.4g}" for s, v in zip(ts.state_names, a.point))
-            v_point = float(lyapunov_values_of(ts, sol.P, a.point))
             why = (f"the LMIs hold for phi = {_fmt(sol.phi)}, and the sampled rates stayed within it, but the rate "
                    f"bound is refuted: at ({point}), where V = {v_point:.4g} (inside Omega_c for every level c >= "
                    f"that), |dh_{a.rule + 1}/dt| = {a.rate:.4g} > phi_{a.rule + 1} = {sol.phi[a.rule]:.4g} (found by "

@@ -18,7 +18,7 @@ from ....exceptions import ParameterError, ShapeError
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
-           "rate_terms", "rate_vertices", "triples"]
+           "rate_terms", "rate_vertices", "triples", "RATE_TERMS"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,6 +116,10 @@ def check_fuzzy_model(ts):
             raise ParameterError(f"the region's {name} in [{lo:g}, {hi:g}] does not contain the equilibrium 0 "
                                  "strictly inside: no level set around 0 fits in it")
     return ts
+
+
+#: how the conditions take the rate term (``rate_term``; :func:`rate_terms`): "auto" chooses
+RATE_TERMS = ("auto", "vertices", "slack")
 
 
 # --- the numpy re-check, user coordinates, analysis form ------------------------------------------------

@@ -58,13 +58,14 @@ from typing import Any
 
 import numpy as np
 
+from ...._validation import check_integer
 from ....exceptions import ParameterError
 from ....lmi import simplex_polynomial as sp
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....lmi.direct import VarSpec, sym, transpose
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
-from .build import take_point, why_not
+from .build import new_log, scaled_rules, take_point, why_not
 from .lmis import rate_vertices
 
 __all__ = ["PolynomialForm", "PolynomialSolution", "rate_vertices", "closed_loop", "conditions",
@@ -88,10 +89,8 @@ class PolynomialForm:
     polya: int
 
     def __post_init__(self):
-        for name, value, low in (("lyapunov_degree", self.degree, 1), ("Pólya degree", self.polya, 0)):
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not \
-                    low <= value <= 30:
-                raise ParameterError(f"{name} must be an integer in [{low}, 30], got {value!r}")
+        check_integer("lyapunov_degree", self.degree, minimum=1, maximum=30)
+        check_integer("Pólya degree", self.polya, minimum=0, maximum=30)
 
     @property
     def label(self) -> str:
@@ -131,6 +130,18 @@ def closed_loop(A, B, K, magnitude: bool = False) -> tuple[dict, int]:
                   sp.scaled(sp.product(sp.linear(list(B)), sp.linear(list(K)), operator.matmul), sign)), 2
 
 
+def polya_terms(P: dict, form: PolynomialForm, pairs, max_active: int) -> dict:
+    """P(h) (sum_k h_k)^d without its vanishing monomials: the coefficients Pólya's test checks (for P(h)
+    itself, over their multinomial weights, the matrices of its hull: :func:`tsfuzzy.lmi.simplex_polynomial.hull`)."""
+    return sp.drop_vanishing(sp.times_simplex(P, form.polya), pairs, max_active)
+
+
+def rate_polynomial(dP: list, v) -> dict:
+    """sum_k v_k dP/dh_k (the partial derivatives ``dP``, already of the conditions' degree) at the vertex v."""
+    parts = [sp.scaled(dP[k], float(v[k])) for k in range(len(dP)) if v[k] != 0 and dP[k]]
+    return sp.add(*parts) if parts else {}
+
+
 def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, max_active: int):
     """([(label, L)] that must be < 0, [(label, hull matrix)] that must be > 0).
 
@@ -147,12 +158,12 @@ def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, 
     dP = [sp.times_simplex(sp.derivative(P, k), q + 1) for k in range(r)]
     neg = []
     for v in np.asarray(vertices, dtype=float):
-        rate = sp.add(*[sp.scaled(dP[k], float(v[k])) for k in range(r) if v[k] != 0 and dP[k]])
-        L = sp.drop_vanishing(sp.times_simplex(sp.add(he, rate), form.polya), pairs, max_active)
+        rate = rate_polynomial(dP, v)
+        L = polya_terms(sp.add(he, rate), form, pairs, max_active)
         tag = "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
         neg += [(f"V' at rate vertex {tag}, coefficient {a}", L[a] / sp.multinomial(a))
                 for a in sorted(L, reverse=True)]
-    Pd = sp.drop_vanishing(sp.times_simplex(P, form.polya), pairs, max_active)
+    Pd = polya_terms(P, form, pairs, max_active)
     pos = [(f"P(h) hull matrix {a}", Pd[a] / sp.multinomial(a)) for a in sorted(Pd, reverse=True)]
     return neg, pos
 
@@ -178,18 +189,10 @@ def check_size(prob: dict, form: PolynomialForm, nvert: int) -> None:
             "(or the default conditions, lyapunov_degree=None, whose rate term is one slack)")
 
 
-def _scaled(prob: dict, sc) -> tuple:
-    d, s = sc.state, sc.input
-    A = prob["A"] / d[None, :, None] * d[None, None, :]
-    B = prob["B"] / d[None, :, None] * s[None, None, :]
-    K = prob["K"] / s[None, :, None] * d[None, None, :]
-    return A, B, K
-
-
 def _solve(prob: dict, sc, vertices, form: PolynomialForm) -> tuple[dict | None, Any]:
     """max t: every L coefficient <= -t I, every hull matrix of P in [t I, I]; (P~_alpha or None, outcome)."""
     n = prob["n"]
-    A, B, K = _scaled(prob, sc)
+    A, B, K = scaled_rules(prob, sc)
     G, q = closed_loop(A, B, K)
     exps = exponents_of(prob["r"], form, prob["pairs"], prob["max_active"])
     names = {a: "P" + "_".join(map(str, a)) for a in exps}
@@ -223,17 +226,13 @@ def _solve(prob: dict, sc, vertices, form: PolynomialForm) -> tuple[dict | None,
     return {a: np.asarray(Pv[a].value, dtype=float) for a in exps} | {"t": float(t.value)}, outcome
 
 
-def _hull(P: dict, form: PolynomialForm, pairs, max_active: int) -> np.ndarray:
-    return sp.hull(sp.drop_vanishing(sp.times_simplex(P, form.polya), pairs, max_active))
-
-
 def solution_of(prob: dict, values: dict, sc, phi, form: PolynomialForm) -> PolynomialSolution:
     """The solved point mapped back to the user's coordinates (P_alpha = D^-1 P~_alpha D^-1)."""
     Di = 1.0 / sc.state
     P = {a: sym(np.asarray(X) * Di[:, None] * Di[None, :]) for a, X in values.items() if a != "t"}
     exps = sorted(P, reverse=True)
     fm = FuzzyMatrix(np.array([P[a] for a in exps]), np.array(exps, dtype=int),
-                     _hull(P, form, prob["pairs"], prob["max_active"]))
+                     sp.hull(polya_terms(P, form, prob["pairs"], prob["max_active"])))
     return PolynomialSolution(fm, np.asarray(prob["K"], dtype=float), np.asarray(phi, dtype=float),
                               values.get("t"), form)
 
@@ -262,8 +261,7 @@ def recheck_polynomial(prob: dict, sol: PolynomialSolution, tolerance: float, st
 
 def search_polynomial(prob: dict, phi: np.ndarray, tolerance: float, form: PolynomialForm) -> dict:
     """The first re-checked point for the rates ``phi``, per scaling (given gains: analysis only)."""
-    out: dict[str, Any] = {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0,
-                           "infeasible": 0, "solves": 0}
+    out = new_log()
     vertices = rate_vertices(phi)
     check_size(prob, form, len(vertices))
     for sc in rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"]):

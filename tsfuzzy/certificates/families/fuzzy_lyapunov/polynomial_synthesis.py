@@ -52,9 +52,10 @@ from ....lmi.direct import VarSpec, bmat_any, sym, transpose
 from ....lmi.scaling import Scaling
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
-from .build import MUS, VAR_MAX, take_point, why_not
+from .build import MUS, VAR_MAX, new_log, scaled_rules, take_point, why_not
 from .lmis import rate_vertices
-from .polynomial import MAX_CONDITIONS, PolynomialForm, PolynomialSolution, exponents_of
+from .polynomial import (MAX_CONDITIONS, PolynomialForm, PolynomialSolution, exponents_of, polya_terms,
+                         rate_polynomial)
 
 __all__ = ["finsler_conditions", "recheck_finsler", "search_polynomial_synthesis"]
 
@@ -92,7 +93,7 @@ def _blocks(rate: dict, b11: dict, b12: dict, b22: dict, form: PolynomialForm, p
         coeff[a] = (t11, b12[a], b22[a])
     out = []
     poly = {a: bmat_any([[t11, x12], [transpose(x12), x22]]) for a, (t11, x12, x22) in coeff.items()}
-    poly = sp.drop_vanishing(sp.times_simplex(poly, form.polya), pairs, max_active)
+    poly = polya_terms(poly, form, pairs, max_active)
     for a in sorted(poly, reverse=True):
         out.append((f"{label}, coefficient {a}", poly[a] / sp.multinomial(a)))
     return out
@@ -126,12 +127,10 @@ def finsler_conditions(A, B, K, P: dict, M, N, vertices, form: PolynomialForm, p
     dP = [sp.times_simplex(sp.derivative(P_, k), D - form.degree + 1) for k in range(r)]
     neg = []
     for v in np.asarray(vertices, dtype=float):
-        vv = np.abs(v) if magnitude else v
-        parts = [sp.scaled(dP[k], float(vv[k])) for k in range(r) if vv[k] != 0 and dP[k]]
-        rate = sp.add(*parts) if parts else {}
+        rate = rate_polynomial(dP, np.abs(v) if magnitude else v)
         tag = ", ".join(f"{x:.4g}" for x in v)
         neg += _blocks(rate, b11, b12, b22, form, pairs, max_active, f"Q at rate vertex ({tag})")
-    Pd = sp.drop_vanishing(sp.times_simplex(P_, form.polya), pairs, max_active)
+    Pd = polya_terms(P_, form, pairs, max_active)
     pos = [(f"P(h) hull matrix {a}", Pd[a] / sp.multinomial(a)) for a in sorted(Pd, reverse=True)]
     return neg, pos
 
@@ -173,10 +172,9 @@ def _synthesis_lmis(A, B, v: dict, exps, names, vertices, form: PolynomialForm, 
     I2, I_n = np.eye(2 * n), np.eye(n)
     out = []
     for vert in np.asarray(vertices, dtype=float):
-        parts = [sp.scaled(dP[k], float(vert[k])) for k in range(r) if vert[k] != 0 and dP[k]]
-        rate = sp.add(*parts) if parts else {}
+        rate = rate_polynomial(dP, vert)
         out += [-sym(M) - t * I2 for _, M in _blocks(rate, b11, b12, b22, form, pairs, max_active, "")]
-    hull = sp.drop_vanishing(sp.times_simplex(Pt, form.polya), pairs, max_active)
+    hull = polya_terms(Pt, form, pairs, max_active)
     for a, H in hull.items():
         out += [sym(H) / sp.multinomial(a) - t * I_n, I_n - sym(H) / sp.multinomial(a)]
     for X in [Y] + Z:
@@ -217,7 +215,7 @@ def _solution(prob: dict, values: dict, exps, names, sc, phi, form: PolynomialFo
     Kt = np.array([np.asarray(values[f"Z{j}"], dtype=float) @ Yi for j in range(nz)])
     K = Kt * s[None, :, None] * Di[None, None, :]
     M = back(-Yi.T)
-    hull = sp.hull(sp.drop_vanishing(sp.times_simplex(P, form.polya), prob["pairs"], prob["max_active"]))
+    hull = sp.hull(polya_terms(P, form, prob["pairs"], prob["max_active"]))
     fm = FuzzyMatrix(np.array([P[a] for a in exps]), np.array(exps, dtype=int), hull)
     t = float(np.asarray(values["t"], dtype=float).reshape(-1)[0])
     return PolynomialSolution(fm, K, np.asarray(phi, dtype=float), t, form, M=M, N=mu * M, mu=mu)
@@ -227,8 +225,7 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
     """The first re-checked synthesis for the rates ``phi``: per scaling, per mu of :data:`.build.MUS`."""
     from ....lmi.direct import solve_direct
 
-    out: dict[str, Any] = {"found": None, "group": "not run", "solver_status": "not run", "seconds": 0.0,
-                           "infeasible": 0, "solves": 0}
+    out = new_log()
     if prob["solver"] != "CLARABEL":
         raise ParameterError(f"synthesis with lyapunov_degree is compiled for Clarabel only; got solver="
                              f"{prob['solver']!r}")
@@ -241,9 +238,8 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
     specs = [VarSpec(names[a], (n, n), True) for a in exps] + [VarSpec("Y", (n, n))]
     specs += [VarSpec(f"Z{j}", (m, n)) for j in range(nz)] + [VarSpec("t", ())]
     for sc in _scalings(prob):
-        d, s = sc.state, sc.input
-        A = list(prob["A"] / d[None, :, None] * d[None, None, :])
-        B = list(prob["B"] / d[None, :, None] * s[None, None, :])
+        A_s, B_s, _ = scaled_rules(dict(prob, K=None), sc)
+        A, B = list(A_s), list(B_s)
         for mu in MUS:
             psd = lambda v: _synthesis_lmis(A, B, v, exps, names, vertices, form, mu, prob["pairs"],  # noqa: E731
                                             prob["max_active"], nz, n)

@@ -47,7 +47,7 @@ from ....exceptions import NotEnclosableError
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....ts.derivatives import gradient_enclosure
 from ....ts.intervals import DomainError, Interval
-from .region import level_extent, lyapunov_values
+from .region import level_extent, lyapunov_value_at, pdc_velocity
 
 __all__ = ["RateProof", "prove_rate", "proved_level", "MAX_BOXES"]
 
@@ -151,9 +151,7 @@ def _interval_rate(form, G, lo, hi) -> np.ndarray:
 
 def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
     """|dh_j/dt| at the point x along the TS closed loop, by the structure's formula (floats)."""
-    h = ts.memberships(x[None])[0]
-    Kh = np.einsum("j,jmn->mn", h, K) if K.shape[0] > 1 else K[0]
-    xdot = ts.dynamics(x[None], (-Kh @ x)[None])[0]
+    xdot = pdc_velocity(ts, K, x[None])[1][0]
     p = len(form.functions)
     w = form.weights(x[None])[0]
     dw = np.zeros(p)
@@ -204,7 +202,7 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
                 proved_bound = np.maximum(proved_bound, bound)
                 continue
             mid = (lo + hi) / 2
-            if lyapunov_values(ts, fm, mid[None])[0] <= c * (1 - 1e-9):
+            if lyapunov_value_at(ts, fm, mid) <= c * (1 - 1e-9):
                 try:
                     rates = _point_rate(ts, form, K, mid)
                 except DomainError:  # theta's formula is singular at this point: no test here

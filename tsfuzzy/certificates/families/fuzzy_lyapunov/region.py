@@ -73,6 +73,11 @@ def lyapunov_values(ts, P, X: np.ndarray) -> np.ndarray:
     return np.einsum("nab,na,nb->n", fuzzy_matrix(P).at(ts.memberships(X)), X, X)
 
 
+def lyapunov_value_at(ts, P, x) -> float:
+    """V(x) at one point x (n,)."""
+    return float(lyapunov_values(ts, P, np.asarray(x, dtype=float)[None])[0])
+
+
 def level_extent(P, c: float) -> np.ndarray:
     """Per state, the largest |x_s| on the union of the ellipsoids x^T P_k x <= c (which holds Omega_c)."""
     return np.sqrt(c * np.max([np.diag(np.linalg.inv(Pk)) for Pk in fuzzy_matrix(P).hull], axis=0))
@@ -156,6 +161,15 @@ def _secants(ts, X: np.ndarray, xdot: np.ndarray, delta: np.ndarray) -> np.ndarr
     return np.maximum(coord, flow)
 
 
+def pdc_velocity(ts, K: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(h(X), x') at the rows of X (N, n) along the TS closed loop with the PDC law u = -sum_j h_j K_j x
+    (``K`` (rules or 1, m, n))."""
+    h = ts.memberships(X)
+    Kx = np.einsum("jmn,Nn->Njm", K, X)  # (N, rules or 1, m)
+    u = -(np.einsum("Nj,Njm->Nm", h, Kx) if K.shape[0] > 1 else Kx[:, 0, :])
+    return h, ts.dynamics(X, u)
+
+
 def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
                      delta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|dh/dt| at the rows of X along the TS closed loop: (tiny-step estimate, secant estimate, h(X)).
@@ -170,10 +184,7 @@ def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
     Xp = (X[None, :, :] + E[:, None, :]).reshape(-1, n)
     Xm = (X[None, :, :] - E[:, None, :]).reshape(-1, n)
     J = (ts.memberships(Xp) - ts.memberships(Xm)).reshape(n, N, -1) / (2 * step[:, None, None])  # (n, N, r)
-    h = ts.memberships(X)
-    Kx = np.einsum("jmn,Nn->Njm", K, X)  # (N, rules or 1, m)
-    u = -(np.einsum("Nj,Njm->Nm", h, Kx) if K.shape[0] > 1 else Kx[:, 0, :])
-    xdot = ts.dynamics(X, u)  # (N, n)
+    h, xdot = pdc_velocity(ts, K, X)
     tiny = np.abs(np.einsum("sNk,Ns->Nk", J, xdot))
     secant = np.zeros_like(tiny) if delta is None else _secants(ts, X, xdot, delta)
     return tiny, secant, h
