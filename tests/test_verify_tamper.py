@@ -32,7 +32,7 @@ import tsfuzzy.design.pipeline as pipeline
 from tsfuzzy.certificates import Certificate
 from tsfuzzy.certificates.certificate_file import recheck_certificate, recheck_file
 from tsfuzzy.certificates.file_claims import stated_margin_rows
-from tsfuzzy.certificates.report_fields import FIELD_ROLES
+from tsfuzzy.certificates.report_fields import FIELD_ROLES, SUB_RECORDS
 from tsfuzzy.cli.main import main
 from tsfuzzy.cli.verify import exit_status
 from tsfuzzy.design.spec import load_design
@@ -105,8 +105,7 @@ CLAIMS = [
     (r"model/uncertainty/\w+/upper", lambda v: v + 1.0 + abs(v), "a wider parameter box than the vertices cover"),
     (r"model/max_active", lambda v: v + 1, "another rule structure than the evidence's"),
     (r"bounds/fuzzy_lyapunov/(level|region_level|mu|phi_max)", _times(2.0), "a larger set or rate"),
-    (r"bounds/fuzzy_lyapunov/(membership_rate|sampled_max_rate)/\d+", _times(0.5), "a smaller rate"),
-    (r"bounds/fuzzy_lyapunov/sample_points", _times(10), "more points sampled"),
+    (r"bounds/fuzzy_lyapunov/membership_rate/\d+", _times(0.5), "a smaller rate"),
     (r"bounds/fuzzy_lyapunov/rate_proof/bound/\d+", _times(0.5), "a smaller proved rate"),
     (r"bounds/fuzzy_lyapunov/rate_proof/boxes", _times(10), "more boxes proved"),
 ]
@@ -125,7 +124,10 @@ NOT_CLAIMS = [
     (r"relaxation/degree", "evidence"), (r"(P|gains)/[\d/]+", "evidence"), (r"scaling/\w+/\d+", "evidence"),
     (r"evidence/.*", "evidence"), (r"region/\w+/\d", "premise"), (r"model/(pairs|disturbance)/.*", "premise"),
     (r"model/info/.*", "premise"), (r"model/uncertainty/\w+/nominal", "premise"), (r"saturation/(T|auxiliary_gains)/[\d/]+", "claim data"),
-    (r"bounds/(C|D)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/(P_k|R|M|N)/[\d/]+", "claim data"), (r"bounds/cost/(Q|R|x0)/[\d/]+", "claim data"),
+    (r"bounds/(C|D)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/(P_k|R|M|N)/[\d/]+", "claim data"),
+    (r"bounds/fuzzy_lyapunov/(sampled_max_rate/\d+|sample_points)", "record"),
+    (r"bounds/fuzzy_lyapunov/premises/(bounds|vertices)/[\d/]+", "evidence"),  # the memberships, as the rules are
+    (r"bounds/cost/(Q|R|x0)/[\d/]+", "claim data"),
     (r"bounds/sampled_data/(P2|P3|R|S|U|N)/[\d/]+", "claim data"),
     (r"bounds/observer/(C|gains|observer_gains|plant_A|plant_B|rule_premises)/[\w/]+", "claim data"),
     (r"conditions/\d+/margin", "claim: tampered by test_every_stated_margin_is_checked"),
@@ -214,6 +216,11 @@ def test_not_claims_are_what_field_roles_says():
         root = pat.split("/")[0].strip("()").split("|")
         for name in root:
             if name in FIELD_ROLES and role in ("record", "premise", "evidence"):
+                if FIELD_ROLES[name][0] == "claim" and "/" in pat:  # a field inside a claim's record
+                    if role == "record":  # named as such by verify (SUB_RECORDS)
+                        assert any(re.fullmatch(pat, "/".join(p)) or re.fullmatch(pat, "/".join(p) + "/0")
+                                   for p in SUB_RECORDS), pat
+                    continue
                 assert FIELD_ROLES[name][0] == role, (pat, FIELD_ROLES[name])
     from tsfuzzy.certificates.core.certificate_schema import CERTIFICATE_FIELDS, REPORT_FIELDS
 
@@ -221,7 +228,7 @@ def test_not_claims_are_what_field_roles_says():
 
 
 def test_shipped_files_verify(files):
-    expected = {"lugre_tslqr_seed": 1, "thw2003_fuzzy_lyapunov": 2}
+    expected = {"lugre_tslqr_seed": 1}
     for name, text in files.items():
         code, result = code_of(text)
         assert code == expected.get(name, 0), (name, result.message)
@@ -232,7 +239,6 @@ def test_shipped_files_verify(files):
 def test_every_claim_made_false_fails(files, name):
     doc = json.loads(files[name])
     cases = tampers(doc)
-    fuzzy = doc["kind"] == "fuzzy-lyapunov"
     assert cases or not doc["verified"]
     for path, value, why in cases:
         bad = copy.deepcopy(doc)
@@ -243,8 +249,7 @@ def test_every_claim_made_false_fails(files, name):
             value = 1e-3  # (the LMIs may pass it by another congruence; the stated smallest margin may not)
         _set(bad, path, value)
         code, result = code_of(json.dumps(bad))
-        # a fuzzy-lyapunov certificate's own numbers are not re-checkable from its file (exit 2, never 0)
-        want = 2 if fuzzy and path[0] not in ("verdict", "comparisons", "final") else 1
+        want = 1
         if path[-1] == "verified" and value is True and _get(doc, path[:-1]).get("evidence") is None \
                 and _get(doc, path[:-1]).get("P") is not None:
             want = 2  # a solved point without the evidence to re-check it: cannot be re-checked (never 0)
@@ -307,7 +312,7 @@ def test_every_stated_margin_is_checked(files):
                 target = _get(bad, prefix) if prefix else bad
                 target["conditions"][i]["margin"] += max(abs(target["conditions"][i]["margin"]), 1e-6)
                 code, result = code_of(json.dumps(bad))
-                assert code == (2 if doc["kind"] == "fuzzy-lyapunov" and not prefix else 1), (name, prefix, i)
+                assert code == 1, (name, prefix, i)
     assert count > 200
 
 

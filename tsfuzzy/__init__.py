@@ -30,7 +30,8 @@ if TYPE_CHECKING:  # for type checkers; at run time the names below load on firs
     from .friction import CoulombViscous, LuGre, Stribeck
     from .plants import DCMotor, FrictionMass, NonlinearPlant, Plant, Servo
     from .simulation import Constant, Reference, Simulation, Step, simulate
-    from .ts import AffinePremises, QuasiLPV, Rule, SchedulingVariable, TSModel, discretize, local_model, sector_model
+    from .ts import (AffinePremises, QuasiLPV, Rule, SchedulingVariable, StateExpression, TSModel, discretize,
+                     local_model, sector_model)
     from .gains import Gains, rulewise_lqr
     from .controllers.pdc import PDC
     from .certificates import CERTIFICATE_SCHEMA, Certificate, Design, certify, synthesize
@@ -66,6 +67,7 @@ _LAZY: dict[str, str] = {
     "SchedulingVariable": "tsfuzzy.ts",
     "TSModel": "tsfuzzy.ts",
     "AffinePremises": "tsfuzzy.ts",
+    "StateExpression": "tsfuzzy.ts",
     "discretize": "tsfuzzy.ts",
     "ParameterBox": "tsfuzzy.ts",
     "uncertain_model": "tsfuzzy.ts",
@@ -123,7 +125,7 @@ __all__ = [
     "DCMotor", "Servo", "FrictionMass", "NonlinearPlant", "Plant",
     "Controller", "Feedback", "StateFeedback", "PID", "SlidingMode",
     "simulate", "Simulation", "Reference", "Constant", "Step",
-    "QuasiLPV", "SchedulingVariable", "TSModel", "AffinePremises", "Rule", "sector_model", "local_model", "discretize", "ParameterBox", "uncertain_model",
+    "QuasiLPV", "SchedulingVariable", "TSModel", "AffinePremises", "StateExpression", "Rule", "sector_model", "local_model", "discretize", "ParameterBox", "uncertain_model",
     "largest_box", "RobustBox", "max_sampling_period", "SampledPeriod",
     "Gains", "rulewise_lqr", "PDC", "ObserverPDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
     "RELAXATIONS", "FeasibilityMap", "feasibility_map", "friction_disturbance_model", "closed_loop_model",

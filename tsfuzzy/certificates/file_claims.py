@@ -42,12 +42,14 @@ _PROVED: dict[str, frozenset] = {
     "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
     "sampled-data": frozenset({"decay_rate", "input_bound", "bounds:sampled_data", "region_of_attraction"}),
     "observer-based": frozenset({"decay_rate", "input_bound", "bounds:observer", "region_of_attraction"}),
+    "fuzzy-lyapunov": frozenset({"bounds:fuzzy_lyapunov", "region_of_attraction"}),
 }
 
 
 #: the families whose V is not x^T P x, with the kind their files state
 _OWN_KIND = {"parameter-dependent": ("parameter-dependent", "V = x^T P(alpha) x"),
-             "sampled-data": ("lyapunov-krasovskii", "V = x^T P x + T int int x'^T R x'")}
+             "sampled-data": ("lyapunov-krasovskii", "V = x^T P x + T int int x'^T R x'"),
+             "fuzzy-lyapunov": ("fuzzy-lyapunov", "V = x^T P(h(x)) x")}
 
 
 def _claims(cert: Certificate) -> list[str]:
@@ -76,7 +78,7 @@ def unproved_claims(cert: Certificate, family: str) -> list:
     if family != "observer-based" and "under the observer-based law" in (cert.scope or ""):
         false.append(f"the file's scope states an observer-based law, which a {family!r} certificate does not "
                      "prove (its LMIs are of state feedback)")
-    if cert.status == "conditionally certified":
+    if cert.status == "conditionally certified" and family != "fuzzy-lyapunov":
         false.append(f"the file says 'conditionally certified', but its {family!r} LMIs are unconditional (only a "
                      "fuzzy-lyapunov certificate rests on a sampled assumption)")
     if cert.kind == "invariant-ellipsoid" and cert.decay_rate is not None:

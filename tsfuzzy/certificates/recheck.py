@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .core.certificate import Certificate
-from .core.file_data import FileData, FileRecheck, RecheckRow, finish
+from .core.file_data import FileData, FileRecheck, RecheckRow, Uncovered, finish
 from .families import by_name
 from .file_claims import box_rows, stated_margin_rows, structure_rows, unproved_claims
 
@@ -42,7 +42,9 @@ def recheck_certificate(cert: Certificate) -> FileRecheck:
         return finish(cert, ev.lmis, [same])
     data = FileData.of(cert)
     with np.errstate(all="ignore"):  # overflow in a tampered file shows as a failing margin, not a warning
-        rows = [same] + list(family.file_rows(cert, data))
+        found = list(family.file_rows(cert, data))
+    rows = [same] + [r for r in found if not isinstance(r, Uncovered)]
+    uncovered = [r.item for r in found if isinstance(r, Uncovered)]
     stated, unmatched = stated_margin_rows(cert, rows)
     rows += unproved_claims(cert, ev.lmis) + structure_rows(cert, data) + box_rows(cert, data) + stated
-    return finish(cert, ev.lmis, rows, tuple(unmatched))
+    return finish(cert, ev.lmis, rows, tuple(uncovered + unmatched))

@@ -94,6 +94,13 @@ FIELD_ROLES: dict[str, tuple[str, str]] = {
     "final": (_C, "the rate-0 certificate, re-checked whole, and the bound, rate, level and reach it gives"),
 }
 
+#: fields inside a claim that are records, not claims (path -> why)
+SUB_RECORDS = {
+    ("bounds", "fuzzy_lyapunov", "sampled_max_rate"): "the sampled max |dh_k/dt| on the level set that guided the "
+                                                      "rate proof (a sample: not re-checked)",
+    ("bounds", "fuzzy_lyapunov", "sample_points"): "the size of that sample",
+}
+
 _VERDICT_KEYS = {"certificate", "certified", "conditional", "validation", "line", "exit_status"}
 _FINAL_KEYS = {"certificate", "status", "verified", "bound", "output", "applies_after_move", "alpha", "level",
                "reach", "P"}
@@ -215,6 +222,14 @@ def _verdict_rows(verdict: dict, doc: dict, cert: Certificate) -> tuple[list, li
     return rows, unchecked
 
 
+def _holds(doc: dict, path: tuple) -> bool:
+    for k in path:
+        if not isinstance(doc, dict) or k not in doc:
+            return False
+        doc = doc[k]
+    return doc is not None
+
+
 def recheck_report_fields(doc: dict, cert: Certificate, main: FileRecheck) -> FileRecheck:
     """``main`` (the certificate's re-check) with a design run's records re-checked and every field's role named."""
     rows, unchecked = list(main.rows), list(main.unchecked)
@@ -232,6 +247,11 @@ def recheck_report_fields(doc: dict, cert: Certificate, main: FileRecheck) -> Fi
     unchecked += [f"{k} (a field the re-check does not know)" for k in doc if k not in FIELD_ROLES]
     notes = tuple(f"{k}: {FIELD_ROLES[k][1]}" for k in doc
                   if k in FIELD_ROLES and FIELD_ROLES[k][0] in (_P, _R) and doc[k] not in (None, [], {}, ""))
+    notes += tuple(f"{'/'.join(path)}: {why}" for path, why in SUB_RECORDS.items() if _holds(doc, path))
+    if cert.conditional and cert.verified:
+        notes += ("status: conditionally certified: the rate bound |dh_k/dt| <= phi_k on the level set is the "
+                  "file's premise (sampled when the certificate was made, not proved); the LMIs and the level set "
+                  "are re-checked under it",)
     out = finish(cert, main.lmis, rows, tuple(unchecked), notes)
     if not main.rows and main.supported:  # the file records no certificate: that verdict stands first
         return FileRecheck(False, main.kind, main.lmis, out.rows, out.failing, main.message + (

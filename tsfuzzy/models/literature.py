@@ -26,6 +26,7 @@ from .._validation import check_real
 from ..plants.base import NonlinearPlant
 from ..ts.model import Rule, TSModel
 from ..ts.origin import ModelOrigin
+from ..ts.expressions import StateExpression
 from ..ts.premises import AffinePremises
 
 __all__ = ["THW2003_A1", "THW2003_A2", "thw2003_model", "thw2003_plant"]
@@ -41,12 +42,11 @@ def _memberships(x: np.ndarray) -> np.ndarray:
     return np.stack([(1.0 + s) / 2.0, (1.0 - s) / 2.0], -1)
 
 
-def _sin_x1(x):
-    return np.sin(x[..., 0])
-
-
-#: the memberships' structure: h_1 = w^1(sin x1), h_2 = w^0(sin x1) with sin x1 mapped from [-1, 1]
-PREMISES = AffinePremises(("sin(x1)",), (_sin_x1,), ((-1.0, 1.0),), ((1,), (0,)))
+def _premises(state_names) -> AffinePremises:
+    """The memberships' structure: h_1 = w^1(sin x1), h_2 = w^0(sin x1) with sin x1 mapped from [-1, 1] (written
+    as a formula, so that a certificate file holds it)."""
+    return AffinePremises(("sin(x1)",), (StateExpression("sin(x1)", tuple(state_names)),), ((-1.0, 1.0),),
+                          ((1,), (0,)))
 
 
 def _origin(name: str) -> ModelOrigin:
@@ -109,7 +109,7 @@ def thw2003_model(*, actuated: bool = False, half_width: float = 1.0, coupling: 
     names = [f"x{k + 1}" for k in range(len(As[0]))]
     return TSModel([Rule(A, B) for A in As], state_names=names, input_names=("u",), memberships=_memberships,
                    kind="matrices", exact=True, region={s: (-w, w) for s in names},
-                   origin=_origin("thw2003_model"), premise_form=PREMISES)
+                   origin=_origin("thw2003_model"), premise_form=_premises(names))
 
 
 def thw2003_plant(*, half_width: float = 1.0, coupling: float = 1.0,

@@ -7,10 +7,12 @@ from .lpv import QuasiLPV, SchedulingVariable, ThetaBounds, check_region
 from .memberships import MembershipCheck
 from .model import Rule, RuleDiagnosis, TSModel, UncontrollableMode
 from .origin import ModelOrigin
+from .expressions import StateExpression
 from .premises import AffinePremises
 from .uncertainty import ParameterBox
 from .robust import uncertain_model
 
 __all__ = ["QuasiLPV", "SchedulingVariable", "TSModel", "Rule", "RuleDiagnosis", "UncontrollableMode",
            "sector_model", "local_model", "check_region", "Enclosure", "enclose", "ThetaBounds",
-           "MembershipCheck", "ModelOrigin", "discretize", "ParameterBox", "uncertain_model", "AffinePremises"]
+           "MembershipCheck", "ModelOrigin", "discretize", "ParameterBox", "uncertain_model", "AffinePremises",
+           "StateExpression"]

@@ -110,8 +110,13 @@ class SchedulingVariable:
     Parameters
     ----------
     name : str
-    func : callable
-        ``func(x) -> theta``, vectorized over x of shape (..., n). Written with
+    func : callable or str
+        ``func(x) -> theta``, vectorized over x of shape (..., n), or a
+        formula in the states' names (``"sin(q) + 2"``:
+        :class:`~tsfuzzy.ts.expressions.StateExpression`, compiled when a
+        :class:`QuasiLPV` binds it to its states; a formula also goes into a
+        certificate file, so that ``tsfuzzy verify`` can prove a fuzzy
+        Lyapunov rate bound again from it). Written with
         numpy operations on ``x[..., k]`` (``np.sin``, ``np.cos``, ``np.exp``,
         ``np.tanh``, ``np.sqrt``, ``np.sinc``, ``+ - * / **``), the same
         function also runs on intervals and its range is then enclosed by
@@ -143,7 +148,7 @@ class SchedulingVariable:
     """
 
     name: str
-    func: Callable
+    func: Callable | str
     depends_on: tuple[str, ...]
     bounds: Callable | None = None
     lipschitz: float | None = None
@@ -162,6 +167,28 @@ class SchedulingVariable:
                              f"got {self.lipschitz!r}")
         object.__setattr__(self, "depends_on", tuple(self.depends_on))
 
+    def bound_to(self, state_names: Sequence[str]) -> "SchedulingVariable":
+        """This variable with a formula ``func`` compiled over the states ``state_names``
+        (:class:`~tsfuzzy.ts.expressions.StateExpression`); itself when ``func`` is a callable.
+
+        Raises
+        ------
+        ParameterError
+            The formula is not of the expression grammar, or reads a state not in ``depends_on``.
+        """
+        if not isinstance(self.func, str):
+            return self
+        from dataclasses import replace
+
+        from .expressions import StateExpression
+
+        expr = StateExpression(self.func, tuple(state_names))
+        extra = sorted(set(expr.depends_on) - set(self.depends_on))
+        if extra:
+            raise ParameterError(f"scheduling variable {self.name!r}: the formula {self.func!r} reads {extra}, which "
+                                 f"depends_on={list(self.depends_on)} does not list")
+        return replace(self, func=expr)
+
     def values(self, x):
         """theta at ``x`` (states of shape (..., n), or intervals): ``func(x)``, with a sentence when it is not
         numpy code.
@@ -172,6 +199,9 @@ class SchedulingVariable:
             ``func`` fails on an array of states the way Python's ``math`` functions (or ``float()``)
             do: tsfuzzy evaluates it on arrays and intervals, so it must use numpy (``np.sin``, ...).
         """
+        if isinstance(self.func, str):
+            raise ParameterError(f"scheduling variable {self.name!r} is the formula {self.func!r}: bind it to the "
+                                 "model's states first (bound_to(state_names); a QuasiLPV does it)")
         try:
             return self.func(x)
         except TypeError as exc:
@@ -212,6 +242,8 @@ class SchedulingVariable:
         """
         from .enclosure import enclose as _enclose
 
+        if isinstance(self.func, str):  # a formula: bound to these states
+            return self.bound_to(state_names).enclose(region, state_names, tightness=tightness, samples=samples)
         missing = [s for s in self.depends_on if s not in region]
         if missing:
             raise RegionError(
@@ -352,8 +384,8 @@ class QuasiLPV:
                                                   for k, a in enumerate(self.A_terms)))
         object.__setattr__(self, "B_terms", tuple(check_matrix(f"B_terms[{k}]", b, (n, m))
                                                   for k, b in enumerate(self.B_terms)))
-        object.__setattr__(self, "scheduling", tuple(self.scheduling))
         object.__setattr__(self, "state_names", tuple(self.state_names))
+        object.__setattr__(self, "scheduling", tuple(sv.bound_to(self.state_names) for sv in self.scheduling))
         object.__setattr__(self, "input_names", tuple(self.input_names))
         if self.E is not None:
             E = check_matrix("E", np.asarray(self.E, dtype=float).reshape(n, -1), (n, None))

@@ -29,6 +29,7 @@ from typing import Callable
 import numpy as np
 
 from ..exceptions import ParameterError
+from .expressions import StateExpression
 
 __all__ = ["AffinePremises"]
 
@@ -43,7 +44,10 @@ class AffinePremises:
         The scheduling variables' names.
     functions : tuple of callable
         theta_k(x), written with numpy operations on ``x[..., s]`` (so that
-        they run on intervals: :mod:`tsfuzzy.ts.derivatives`).
+        they run on intervals: :mod:`tsfuzzy.ts.derivatives`), or
+        :class:`~tsfuzzy.ts.expressions.StateExpression` formulas (then the
+        structure goes into a certificate file, and ``tsfuzzy verify`` proves
+        the rate bound again from it).
     bounds : tuple of (lo, hi)
         The interval each theta_k is mapped from (lo < hi).
     vertices : tuple of tuple of int
@@ -77,6 +81,38 @@ class AffinePremises:
     @property
     def n_rules(self) -> int:
         return len(self.vertices)
+
+    @property
+    def written(self) -> bool:
+        """Is every theta_k a :class:`~tsfuzzy.ts.expressions.StateExpression` (so the structure can be written
+        to a file and read back: :meth:`to_record`)?"""
+        return all(isinstance(f, StateExpression) for f in self.functions)
+
+    def to_record(self) -> dict:
+        """The structure as plain data: names, each theta_k's formula (None for a Python callable), bounds,
+        vertices (what a certificate file holds; :meth:`from_record` reads it back)."""
+        return {"names": list(self.names),
+                "expressions": [f.text if isinstance(f, StateExpression) else None for f in self.functions],
+                "bounds": [[float(lo), float(hi)] for lo, hi in self.bounds],
+                "vertices": [[int(b) for b in v] for v in self.vertices]}
+
+    @classmethod
+    def from_record(cls, record: dict, state_names) -> "AffinePremises":
+        """The structure of a :meth:`to_record` dict whose every formula is given, over the states ``state_names``.
+
+        Raises
+        ------
+        ParameterError
+            A formula is missing (the structure was of Python callables) or not of the expression grammar.
+        """
+        texts = list(record["expressions"])
+        missing = [str(n) for n, t in zip(record["names"], texts) if t is None]
+        if missing:
+            raise ParameterError(f"the scheduling variables {missing} were Python callables: no formula to read back")
+        return cls(tuple(str(n) for n in record["names"]),
+                   tuple(StateExpression(str(t), tuple(state_names)) for t in texts),
+                   tuple((float(lo), float(hi)) for lo, hi in record["bounds"]),
+                   tuple(tuple(int(b) for b in v) for v in record["vertices"]))
 
     def weights(self, X: np.ndarray) -> np.ndarray:
         """w_k^1(theta_k(x)) at the rows of X: (N, p)."""

@@ -38,7 +38,11 @@ _INTEGERS = {"type": "array", "items": {"type": "integer"}}
 _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
 #: the rate bound of a fuzzy Lyapunov certificate, when proved (fuzzy_lyapunov/rate_proof.py); absent when sampled
 _RATE_PROOF = {"rate_proof": _strict({"status": {"enum": ["proved"]}, "bound": _VECTOR,
-                                      "boxes": {"type": "integer", "minimum": 1}, "method": {"type": "string"}})}
+                                      "boxes": {"type": "integer", "minimum": 1}, "method": {"type": "string"}}),
+               "premises": _strict({"names": _NAMES, "expressions": {"type": "array", "items": {"type": [
+                   "string", "null"]}}, "bounds": _MATRIX, "vertices": {"type": "array", "items": _INTEGERS}},
+                   "the memberships h_j = prod_k w_k^(v_jk)(theta_k(x)), theta_k a formula in the states (null: a "
+                   "Python callable), w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1) (ts/premises.py)")}
 
 #: Every key of :meth:`tsfuzzy.Certificate.to_dict` and its schema (the one definition of the fields).
 CERTIFICATE_FIELDS: dict[str, dict] = {

@@ -21,7 +21,7 @@ import numpy as np
 from ..._display import unit_of
 from ...exceptions import CertificateFileError
 
-__all__ = ["Evidence", "EVIDENCE_SCHEMA", "pdc_evidence", "saturated_evidence"]
+__all__ = ["Evidence", "EVIDENCE_SCHEMA", "pdc_evidence", "saturated_evidence", "names_and_units"]
 
 _NUMBER = {"type": "number"}
 _VECTOR = {"type": "array", "items": _NUMBER}
@@ -46,7 +46,7 @@ def _strict(properties: dict, description: str = "", optional: dict | None = Non
 #: JSON schema of :meth:`Evidence.to_dict`; every key required, no other key allowed.
 EVIDENCE_SCHEMA = _strict({
     "lmis": {"enum": ["pdc", "saturated", "hinf", "cost", "discrete", "parameter-dependent",
-                      "norm-bounded", "sampled-data", "observer-based"],
+                      "norm-bounded", "sampled-data", "observer-based", "fuzzy-lyapunov"],
              "description": "pdc: formulation.py's LMIs; saturated: the generalized sector LMIs of saturation.py; "
                             "hinf: the bounded-real LMIs of hinf.py"},
     "rules": _strict({"A": _MATRICES, "B": _MATRICES, "E": _nullable(_MATRICES), "w_max": _nullable(_VECTOR)},
@@ -94,9 +94,11 @@ class Evidence:
 
     Attributes
     ----------
-    lmis : {"pdc", "saturated", "hinf", "cost", "discrete"}
-        Which family of LMIs the certificate comes from (fuzzy-Lyapunov
-        certificates carry no evidence: their files are not re-checkable).
+    lmis : str
+        Which family of LMIs the certificate comes from (a name of
+        :data:`~tsfuzzy.certificates.core.family.FAMILY_NAMES`; a fuzzy
+        Lyapunov certificate's P_k and multipliers are in its
+        ``bounds["fuzzy_lyapunov"]``).
     A, B : ndarray
         (r, n, n) and (r, n, m): the rules.
     E, w_max : ndarray or None
@@ -166,7 +168,8 @@ class Evidence:
                    box=tuple((int(k), float(b)) for k, b in doc["box"]), beta=_arr("evidence/beta", doc["beta"]))
 
 
-def _names_and_units(ts) -> dict:
+def names_and_units(ts) -> dict:
+    """The input names and the state and input units of ``ts`` (the fields every evidence record carries)."""
     return dict(input_names=tuple(ts.input_names),
                 state_units=tuple(unit_of(s, ts.state_names) for s in ts.state_names),
                 input_units=tuple(unit_of(u, ts.state_names) for u in ts.input_names))
@@ -193,7 +196,7 @@ def pdc_evidence(ts, spec, point) -> Evidence:
                     slacks=_analysis_slacks(point.slacks or {}, point.P, q, spec.synthesis),
                     x0=spec.x0, phi=spec.phi, output_row=spec.c if setup.ellipsoid else None,
                     output_bound_row=None if ob is None else np.asarray(ob[0], dtype=float),
-                    **_names_and_units(ts))
+                    **names_and_units(ts))
 
 
 def saturated_evidence(ts, prob: dict, sol) -> Evidence:
@@ -203,4 +206,4 @@ def saturated_evidence(ts, prob: dict, sol) -> Evidence:
                     max_active=int(prob["max_active"]), slacks={k: np.asarray(v, dtype=float)
                                                                 for k, v in sol.slacks.items()},
                     x0=prob["x0"], output_row=prob["c"] if prob["E"] is not None else None,
-                    box=tuple((int(k), float(b)) for k, b in prob["box"]), beta=sol.beta, **_names_and_units(ts))
+                    box=tuple((int(k), float(b)) for k, b in prob["box"]), beta=sol.beta, **names_and_units(ts))

@@ -21,7 +21,7 @@ from ...lmi.scaling import Scaling
 from .certificate import Certificate
 from .common import start_level
 
-__all__ = ["RecheckRow", "FileRecheck", "FileData", "agreement_row", "finish", "bad", "shaped", "matrix",
+__all__ = ["RecheckRow", "Uncovered", "FileRecheck", "FileData", "agreement_row", "finish", "bad", "shaped", "matrix",
            "stored_slacks", "lmi_rows", "relaxation_of", "level_of", "input_reach", "input_bound_rows", "region_input_bound_rows", "rate_of",
            "ellipsoid_bound_row", "region_level_row", "extent_rows", "region_rows", "with_region_rows", "scaling_of",
            "BOUND_SLACK", "CLAIM_SLACK"]
@@ -52,6 +52,14 @@ class RecheckRow:
     def check(cls, label: str, ok: bool) -> "RecheckRow":
         """A yes/no condition (a record that must agree, a structure that must hold): margin 0 passes, -1 fails."""
         return cls(label, 0.0 if ok else -1.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Uncovered:
+    """A stated item a family's ``file_rows`` cannot redo from the file, and why (among its rows: the re-check
+    is then unsupported, ``tsfuzzy verify`` exits 2 naming it, never 0)."""
+
+    item: str
 
 
 @dataclass(frozen=True)

@@ -254,13 +254,13 @@ def _run(ts, K, cost, *, x0, objective, relaxation, degree, solver, tolerance, s
 def _evidence(ts, prob, found: dict):
     """What ``tsfuzzy verify`` needs to rebuild every analysis LMI U_ij: the rules, which fire together, the slacks
     (analysis form, user coordinates) and x0 (:func:`tsfuzzy.certificates.families.cost.file_rows.cost_file_rows`)."""
-    from ...core.evidence import Evidence, _names_and_units
+    from ...core.evidence import Evidence, names_and_units
 
     return Evidence(lmis="cost", A=np.asarray(prob.As, dtype=float), B=np.asarray(prob.Bs, dtype=float), E=None,
                     w_max=None, pairs=tuple(tuple(p) for p in prob.setup.pairs),
                     max_active=int(prob.setup.max_active),
                     slacks={k: np.asarray(v, dtype=float) for k, v in found["slacks"].items()}, x0=prob.x0,
-                    **_names_and_units(ts))
+                    **names_and_units(ts))
 
 
 def certify_cost(ts: TSModel, gains: ArrayLike, *, cost: tuple[ArrayLike, ArrayLike], x0: ArrayLike | None = None,

@@ -304,7 +304,7 @@ def _evidence(prob: _Problem, att: _Attempt):
     with one common gain the re-check uses the vertex conditions only, as the
     solve did. The slack Q is stored only for the relaxed form.
     """
-    from ...core.evidence import Evidence, _names_and_units
+    from ...core.evidence import Evidence, names_and_units
 
     ts = prob.ts
     pairs = tuple(tuple(p) for p in ts.pairs) if ts.has_memberships else tuple(
@@ -314,7 +314,7 @@ def _evidence(prob: _Problem, att: _Attempt):
                     w_max=None, pairs=pairs, max_active=int(prob.s),
                     slacks={"Q": np.asarray(att.Q, dtype=float)} if relaxed and att.Q is not None else {},
                     x0=prob.x0 if prob.mu is not None else None, phi=prob.phi if prob.mu is not None else None,
-                    **_names_and_units(ts))
+                    **names_and_units(ts))
 
 
 def _certificate(prob: _Problem, args, sigma, att: _Attempt | None, reasons: list[str]) -> Certificate:

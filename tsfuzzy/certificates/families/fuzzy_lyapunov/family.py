@@ -1,14 +1,15 @@
 """The fuzzy-Lyapunov family: V = x^T (sum_k h_k P_k) x with |dh_k/dt| <= phi_k (:mod:`.fuzzy_lyapunov`).
 
-Not re-checkable from a file: its LMIs hold only where the membership rates
-stay within phi, a bound proved or sampled on the memberships, which the file
-does not hold (``Family.unchecked``).
+Its file is re-checked by :mod:`.file_rows`: the LMIs and the level set from
+the file alone, the rate bound from the memberships' structure when the
+file holds it as formulas.
 """
 
 from __future__ import annotations
 
 from ....exceptions import ParameterError
 from ...core.family import Family, Request
+from .file_rows import fuzzy_file_rows
 from .fuzzy_lyapunov import REFERENCE, certify_fuzzy, synthesize_fuzzy
 
 __all__ = ["FAMILY"]
@@ -44,7 +45,4 @@ FAMILY = Family(
             "P(h) conditions and their Pólya degree); no other relaxation, decay rate, saturation, input or "
             "output bound, cost or L2 gain",
     applies=lambda req: req.get("lyapunov", "quadratic") != "quadratic" or req.get("membership_rate") is not None,
-    certify=_certify, synthesize=_synthesize,
-    unchecked="its LMIs hold only where |dh_k/dt| <= phi_k, a bound tsfuzzy proved or sampled on the memberships, "
-              "which a file does not hold; re-run certify with the model",
-    reference=REFERENCE)
+    certify=_certify, synthesize=_synthesize, file_rows=fuzzy_file_rows, reference=REFERENCE)

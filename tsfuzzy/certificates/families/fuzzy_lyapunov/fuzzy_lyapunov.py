@@ -94,6 +94,7 @@ import numpy as np
 
 from ...core.caveats import caveats
 from ...core.certificate import CONDITIONAL, Certificate
+from ...core.evidence import Evidence, names_and_units
 from .build import max_rate, search
 from .lmis import FuzzySolution, check_fuzzy_model, check_membership_rate, fuzzy_blocks, recheck_fuzzy
 from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
@@ -230,7 +231,14 @@ def _record(sol) -> tuple[dict, str, str, str]:
             "x^T (sum_k h_k(x) P_k) x", note, "")
 
 
-def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificate:
+def _evidence(ts, prob: dict) -> Evidence:
+    """The rules and which fire together, for the re-check from the file (:mod:`.file_rows`)."""
+    return Evidence(lmis="fuzzy-lyapunov", A=np.asarray(prob["A"], dtype=float), B=np.asarray(prob["B"], dtype=float),
+                    E=None, w_max=None, pairs=tuple(tuple(int(i) for i in p) for p in prob["pairs"]),
+                    max_active=int(prob["max_active"]), **names_and_units(ts))
+
+
+def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -> Certificate:
     from .region import sample_warnings
 
     c, P_hi = rg["level"], rg["P_hi"]
@@ -288,6 +296,9 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
                   "assuming |dh_k/dt| <= membership_rate_k there (sampled, not proved)")
               + "; {x^T P x <= level} is inside it",
               reference=base["relaxation_reference"])
+    form = getattr(ts, "premise_form", None)
+    if form is not None:  # the memberships' structure (formulas where they are written: tsfuzzy verify reads them)
+        fl["premises"] = form.to_record()
     if proved:
         fl["rate_proof"] = {"status": "proved", "bound": np.asarray(rg["proof"].bound).tolist(),
                             "boxes": int(rg["proof"].boxes), "method": "interval arithmetic and bisection over "
@@ -296,7 +307,7 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max) -> Certificat
                        solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
-                       region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl},
+                       region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl}, evidence=_evidence(ts, prob),
                        conditions=tuple(res["found"]["rows"]) + (("P_hi - P_k > 0", rg["hi_margin"]),), **base)
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
@@ -407,7 +418,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
                    "certificate rests on the sample; a larger membership_rate, or smoother memberships, is needed")
         return _not_certified(base, dict(res, worst=found["worst"]), sol.K, (why,), rows=found["rows"],
                               P=rg["P_hi"]), None
-    cert = _certified(ts, base, res, sol, rg, rate_max)
+    cert = _certified(ts, base, res, sol, rg, rate_max, prob)
     return cert, sol.K
 
 

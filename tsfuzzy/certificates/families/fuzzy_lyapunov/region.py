@@ -34,7 +34,7 @@ from ....exceptions import ParameterError
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ...core.verify import definiteness_margin, rounding_error
 
-__all__ = ["FuzzyMatrix", "fuzzy_matrix", "region_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
+__all__ = ["FuzzyMatrix", "fuzzy_matrix", "region_level", "box_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
            "inner_matrix", "sample_warnings",
            "RAYS", "MAX_RAYS", "RADII", "LINE_POINTS", "SEED"]
 
@@ -58,11 +58,18 @@ def fuzzy_matrix(P) -> FuzzyMatrix:
 def region_level(ts, P) -> float:
     """The largest c with every ellipsoid {x^T P_k x <= c} inside the region's box (the states it bounds);
     for a polynomial P(h), the ellipsoids of its hull (whose union holds Omega_c)."""
+    return box_level(fuzzy_matrix(P).hull, ts.region, ts.state_names)
+
+
+def box_level(hull, region, state_names) -> float:
+    """The largest c with each ellipsoid {x^T P_b x <= c} of the stack ``hull`` inside the box ``region``
+    ({state: (lo, hi)}, lo < 0 < hi): min over b and the bounded states s of min(-lo, hi)^2 / (P_b^-1)_ss."""
+    names = list(state_names)
     levels = []
-    for Pk in fuzzy_matrix(P).hull:
-        Pinv = np.linalg.inv(Pk)
-        for name, (lo, hi) in ts.region.items():
-            s = ts.state_names.index(name)
+    for Pb in np.asarray(hull, dtype=float):
+        Pinv = np.linalg.inv(Pb)
+        for name, (lo, hi) in region.items():
+            s = names.index(name)
             levels.append(min(-lo, hi) ** 2 / Pinv[s, s])
     return float(min(levels))
 

@@ -170,12 +170,12 @@ def hinf_certificate(ts, gains=None, *, hinf, relaxation: str = "wtg1996", degre
 
 def _evidence(ts, prob: dict, sol: HinfSolution):
     """What a certificate file needs to redo the re-check: the rules, which fire together, the slacks."""
-    from ...core.evidence import Evidence, _names_and_units
+    from ...core.evidence import Evidence, names_and_units
 
     return Evidence(lmis="hinf", A=np.asarray(prob["A"], dtype=float), B=np.asarray(prob["B"], dtype=float),
                     E=np.asarray(prob["E"], dtype=float), w_max=np.asarray(ts.w_max, dtype=float).reshape(-1),
                     pairs=tuple(tuple(p) for p in prob["pairs"]), max_active=int(prob["max_active"]),
-                    slacks={k: np.asarray(v, dtype=float) for k, v in sol.slacks.items()}, **_names_and_units(ts))
+                    slacks={k: np.asarray(v, dtype=float) for k, v in sol.slacks.items()}, **names_and_units(ts))
 
 
 def certify_hinf(ts, gains: ArrayLike, *, hinf: tuple, relaxation: str = "wtg1996", degree: int = 1,

@@ -24,7 +24,7 @@ from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
                             region_of_attraction, setup_for)
-from ...core.evidence import Evidence, _names_and_units
+from ...core.evidence import Evidence, names_and_units
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .lmis import REFERENCE, analysis_blocks, synthesis_blocks, wtg_conditions
 
@@ -132,7 +132,7 @@ def _run(ts, K, norm_bounded, *, decay_rate, solver, tolerance) -> Certificate:
               "meaning": "x' = sum_i h_i ((A_i + H F(t) E) x + B_i u), ||F(t)|| <= 1", "reference": REFERENCE}
     evidence = Evidence(lmis="norm-bounded", A=np.asarray(setup.As, dtype=float), B=np.asarray(setup.Bs, dtype=float),
                         E=None, w_max=None, pairs=tuple(tuple(p) for p in setup.pairs),
-                        max_active=int(setup.max_active), **_names_and_units(ts))
+                        max_active=int(setup.max_active), **names_and_units(ts))
     cert = Certificate(verified=True, status="certified", reasons=tuple(notes), solver_status=outcome.solver_status,
                        solver_group=outcome.group, solve_seconds=outcome.seconds, margin=None, verified_margin=worst,
                        P=P, gains=gains, decay_rate=alpha if decay_rate is not None else None,

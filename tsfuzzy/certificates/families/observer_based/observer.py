@@ -27,7 +27,7 @@ from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, model_info, refusal_certificate,
                             region_of_attraction, setup_for)
-from ...core.evidence import Evidence, _names_and_units
+from ...core.evidence import Evidence, names_and_units
 from ...core.input_level import check_input_bound, input_bounded_region
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
@@ -179,7 +179,7 @@ def _run(ts, C, outputs, prem, note, K, L, *, decay_rate, solver, tolerance, inp
                          "L_j (C x - C x_hat)); the evidence's rules are the joint vertices (plant rule i, observer "
                          "rule j) and its gains [K_j, -K_j]",
               "reference": REFERENCE}
-    units = _names_and_units(ts)
+    units = names_and_units(ts)
     units["state_units"] = tuple(units["state_units"]) * 2
     evidence = Evidence(lmis="observer-based", A=loop.A, B=loop.B, E=None, w_max=None, pairs=(), max_active=R,
                         **units)

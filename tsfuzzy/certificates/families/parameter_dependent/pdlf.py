@@ -28,7 +28,7 @@ from ...core.arguments import check_arguments, check_model
 from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import Design, base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
-from ...core.evidence import Evidence, _names_and_units
+from ...core.evidence import Evidence, names_and_units
 from ...core.verify import check_negative, rounding_error
 from ....ts.uncertainty import VARIATION
 from .lmis import REFERENCE, analysis_blocks, dilated_blocks
@@ -140,7 +140,7 @@ def _solve_dilated(A, B, lam, xi, solver):
 
 def _evidence(ts) -> Evidence:
     return Evidence(lmis="parameter-dependent", A=np.asarray(ts.As, dtype=float), B=np.asarray(ts.Bs, dtype=float),
-                    E=None, w_max=None, pairs=(), max_active=ts.n_rules, **_names_and_units(ts))
+                    E=None, w_max=None, pairs=(), max_active=ts.n_rules, **names_and_units(ts))
 
 
 def _certificate(ts, base, K, found: dict, outcome, seconds, lam, rows, worst) -> Certificate:

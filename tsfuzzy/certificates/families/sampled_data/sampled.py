@@ -29,7 +29,7 @@ from ...core.caveats import caveats
 from ...core.certificate import Certificate
 from ...core.common import (Design, base_fields, check_gains, necessary_conditions, refusal_certificate,
                             region_of_attraction, setup_for)
-from ...core.evidence import Evidence, _names_and_units
+from ...core.evidence import Evidence, names_and_units
 from ...core.input_level import check_input_bound, input_bounded_region
 from ...core.search import refine, rule_scalings, widen
 from ...core.verify import check_negative, definiteness_margin, rounding_error
@@ -233,7 +233,7 @@ def _run(ts, K, sampling_period, *, decay_rate, solver, tolerance, input_bound=N
     evidence = Evidence(lmis="sampled-data", A=np.asarray(setup.As, dtype=float),
                         B=np.asarray(setup.Bs, dtype=float), E=None, w_max=None,
                         pairs=tuple(tuple(p) for p in setup.pairs), max_active=int(setup.max_active),
-                        **_names_and_units(ts))
+                        **names_and_units(ts))
     cert = Certificate(verified=True, status="certified", reasons=tuple(notes), verified_margin=worst, P=P,
                        decay_rate=alpha if decay_rate is not None else None,
                        region_of_attraction=roa, input_bound=bound, bounds={"sampled_data": record}, conditions=tuple(rows),

@@ -1,0 +1,202 @@
+"""The fuzzy-Lyapunov family's re-check from a certificate file: the LMIs, the level set, the rate bound.
+
+The file's ``bounds.fuzzy_lyapunov`` holds V's matrices (the P_k of
+V = x^T (sum_k h_k P_k) x with R, M, N; or the coefficients P_alpha and
+exponents of a polynomial P(h), with M, N from a synthesis), the rates phi
+and the level c; the rules and which fire together are the evidence's.
+From these alone, in numpy:
+
+1. every LMI, by the functions the certificate's own re-check uses
+   (:func:`.lmis.recheck_fuzzy`, :func:`.polynomial.recheck_polynomial`,
+   :func:`.polynomial_synthesis.recheck_finsler`), the rate vertices
+   recomputed from phi; a stored hull must be the one the coefficients give;
+2. the level set: each ellipsoid x^T P_b x <= c of the hull inside the
+   region (so Omega_c = {V <= c} is), the stated region level that
+   largest c, P = P_hi above every P_b, the extents sqrt(c (P_hi^-1)_ss);
+3. the rate bound |dh_k/dt| <= phi_k on Omega_c. When the file says
+   "certified", it must hold a proof, and the memberships' structure
+   (``premises``) with every scheduling variable a formula
+   (:class:`~tsfuzzy.ts.expressions.StateExpression`): the proof is then
+   run again from the file (:func:`.rate_proof.prove_rate`, the TS closed
+   loop of the file's rules and gains, with the stated box count as its
+   budget) and must prove the bound with that many boxes, the stated
+   bound at least the recomputed one. A structure of Python callables
+   cannot be read back: that proof is named as not covered (``tsfuzzy
+   verify`` exits 2). A "conditionally certified" file states the rate
+   bound as its premise, sampled (its status says so): the LMIs and the
+   level set are re-checked, the premise is not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ....exceptions import TsfuzzyError
+from ....lmi import simplex_polynomial as sp
+from ...core.certificate import Certificate
+from ...core.file_data import CLAIM_SLACK, RecheckRow, Uncovered, agreement_row, bad, extent_rows, matrix, scaling_of
+from ...core.verify import definiteness_margin, rounding_error
+from .lmis import FuzzySolution, rate_vertices, recheck_fuzzy
+from .polynomial import PolynomialForm, PolynomialSolution, polya_terms, recheck_polynomial
+from .region import box_level
+
+__all__ = ["fuzzy_file_rows"]
+
+_KEY = "bounds/fuzzy_lyapunov"
+
+
+def _vector(key: str, value, size: int) -> np.ndarray:
+    v = matrix(key, value, (size,))
+    if not np.all(v > 0):
+        raise bad(key, f"{v.tolist()} must be > 0")
+    return v
+
+
+def _polynomial(rec: dict, r: int, n: int, pairs, max_active: int, K, phi) -> tuple[PolynomialSolution, list]:
+    """The polynomial P(h) of the file, its solution record, and the row that its stored hull is its own."""
+    try:
+        form = PolynomialForm(int(rec["lyapunov_degree"]), int(rec["polya_degree"]))
+    except (TsfuzzyError, TypeError, ValueError) as exc:
+        raise bad(f"{_KEY}/lyapunov_degree", str(exc)) from None
+    exps = np.asarray(rec["exponents"], dtype=int)
+    if exps.ndim != 2 or exps.shape[1] != r or np.any(exps < 0) or np.any(exps.sum(axis=1) != form.degree) \
+            or len({tuple(e) for e in exps}) != exps.shape[0]:
+        raise bad(f"{_KEY}/exponents", f"must be distinct rows of {r} integers >= 0 summing to the degree "
+                                       f"{form.degree}")
+    C = matrix(f"{_KEY}/P_k", rec["P_k"], (exps.shape[0], n, n))
+    C = (C + np.swapaxes(C, 1, 2)) / 2
+    P = {tuple(int(x) for x in a): X for a, X in zip(exps, C)}
+    hull = sp.hull(polya_terms(P, form, pairs, max_active))
+    stored = np.asarray(rec["hull"], dtype=float)
+    same = stored.shape == hull.shape and bool(np.allclose(stored, hull, rtol=1e-12, atol=0.0))
+    M = N = mu = None
+    if "M" in rec:
+        M, N = matrix(f"{_KEY}/M", rec["M"], (n, n)), matrix(f"{_KEY}/N", rec["N"], (n, n))
+        mu = float(rec["mu"])
+    fm = sp.FuzzyMatrix(C, exps, hull)
+    return (PolynomialSolution(fm, K, phi, None, form, M=M, N=N, mu=mu),
+            [RecheckRow.check("the stored hull of P(h) is the one its coefficients give", same)])
+
+
+def _evidence(cert: Certificate):
+    if cert.evidence is None:
+        raise bad("evidence", "is null")
+    return cert.evidence
+
+
+def _multiplier_row(M, N, mu) -> list:
+    """A synthesis states N = mu M (its line search's mu): the stored N must be that."""
+    if mu is None:
+        return []
+    if not (np.isfinite(mu) and mu > 0):
+        raise bad(f"{_KEY}/mu", f"{mu!r} must be a number > 0")
+    gap = float(np.max(np.abs(N - mu * M))) / max(float(np.max(np.abs(mu * M))), 1e-300)
+    return [RecheckRow(f"N = mu M with the stated mu = {mu:.9g}", 1e-12 - gap, 0.0)]
+
+
+def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[sp.FuzzyMatrix, list]:
+    """(the file's P(h), its LMI rows and the rows of its own consistency)."""
+    ev = _evidence(cert)
+    r, n, m = data.A.shape[0], data.n, data.B.shape[2]
+    prob = dict(A=data.A, B=data.B, K=data.K, n=n, m=m, r=r, pairs=tuple(ev.pairs), max_active=int(ev.max_active))
+    d = scaling_of(cert, n, m).state
+    if "exponents" in rec:
+        poly, rows = _polynomial(rec, r, n, prob["pairs"], prob["max_active"], data.K, phi)
+        fm = poly.P
+        if poly.M is not None and poly.N is not None:
+            from .polynomial_synthesis import recheck_finsler
+
+            _, _, lmis = recheck_finsler(prob, poly, cert.tolerance, d)
+            rows += _multiplier_row(poly.M, poly.N, poly.mu)
+        else:
+            _, _, lmis = recheck_polynomial(prob, poly, cert.tolerance, d)
+    else:
+        term = rec.get("rate_term", "slack")
+        Pk = matrix(f"{_KEY}/P_k", rec["P_k"], (r, n, n))
+        Pk = (Pk + np.swapaxes(Pk, 1, 2)) / 2
+        R = matrix(f"{_KEY}/R", rec["R"], (n, n))
+        M, N = matrix(f"{_KEY}/M", rec["M"], (n, n)), matrix(f"{_KEY}/N", rec["N"], (n, n))
+        mu = None if rec.get("mu") is None else float(rec["mu"])
+        sol = FuzzySolution(P=Pk, R=(R + R.T) / 2, M=M, N=N, K=data.K, phi=phi, mu=mu, t=None,
+                            vertices=rate_vertices(phi) if term == "vertices" else None)
+        _, _, lmis = recheck_fuzzy(prob, sol, cert.tolerance, d)
+        rows = _multiplier_row(M, N, mu)
+        fm = sp.FuzzyMatrix.linear(Pk)
+    return fm, rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
+
+
+def _level_rows(cert: Certificate, data, rec: dict, hull: np.ndarray) -> tuple[float, list]:
+    """The level c and the rows of the level set (module notes, step 2)."""
+    roa, region = cert.region_of_attraction, cert.region
+    if not roa or not region:
+        raise bad("region_of_attraction", "a fuzzy Lyapunov certificate states its level set in the model's region")
+    c = float(rec["level"])
+    if not (np.isfinite(c) and c > 0):
+        raise bad(f"{_KEY}/level", f"{c!r} must be a number > 0")
+    largest = box_level(hull, region, cert.state_names)
+    margins = [definiteness_margin(data.P - Pb, None, rounding_error(np.abs(data.P) + np.abs(Pb))) for Pb in hull]
+    rows = [RecheckRow.check(f"the region of attraction's level {roa['level']!r} is the level c = {c:.9g}",
+                             float(roa["level"]) == c),
+            RecheckRow(f"each ellipsoid x^T P_b x <= {c:.6g} of P(h)'s hull inside the region (so Omega_c is)",
+                       (largest * (1 + CLAIM_SLACK) - c) / max(largest, 1e-300), 0.0),
+            agreement_row("the region level (the largest c that fits the region)", rec["region_level"], largest),
+            RecheckRow("P_hi - P_k > 0", min(margins), 0.0)]
+    if rec.get("phi_max") is not None:
+        phi = np.asarray(rec["membership_rate"], dtype=float)
+        rows.append(RecheckRow.check(f"phi_max = {rec['phi_max']!r} is the rate every LMI was built with",
+                                     bool(np.all(phi == float(rec["phi_max"])))))
+    return c, rows + extent_rows(cert, np.linalg.inv(data.P))
+
+
+def _rate_rows(cert: Certificate, data, rec: dict, fm, phi, c: float) -> list:
+    """The rate bound (module notes, step 3)."""
+    proof = rec.get("rate_proof")
+    if cert.status != "certified":
+        return [RecheckRow.check("a conditional certificate states no rate proof", proof is None)]
+    if not isinstance(proof, dict):
+        return [RecheckRow.check("a 'certified' fuzzy Lyapunov file holds the proof of its rate bound", False)]
+    stated = matrix(f"{_KEY}/rate_proof/bound", proof["bound"], (data.A.shape[0],))
+    boxes = int(proof["boxes"])
+    rows = [RecheckRow(f"the stated proved rate bound {np.array2string(stated, precision=4)} <= phi",
+                       float(np.min(1.0 - stated / phi)), 0.0)]
+    record = rec.get("premises")
+    what = f"{_KEY}/rate_proof: the bound |dh_k/dt| <= phi_k proved on Omega_c"
+    if not isinstance(record, dict):
+        return rows + [Uncovered(f"{what} (the file holds no structure of the memberships to prove it from)")]
+    if any(t is None for t in record.get("expressions", [None])):
+        return rows + [Uncovered(f"{what} (the memberships' scheduling variables were Python callables, which a "
+                                 "file does not hold; write them as formulas, StateExpression, to have it re-checked)")]
+    from ....ts.model import TSModel
+    from ....ts.premises import AffinePremises
+    from .rate_proof import MAX_BOXES, prove_rate
+
+    try:
+        form = AffinePremises.from_record(record, cert.state_names)
+        ts = TSModel.from_matrices(list(data.A), list(data.B), form.memberships, state_names=cert.state_names,
+                                   input_names=_evidence(cert).input_names, region=dict(cert.region or {}),
+                                   premise_form=form)
+    except (TsfuzzyError, KeyError, TypeError, ValueError) as exc:
+        raise bad(f"{_KEY}/premises", f"is not a structure of the memberships ({exc})") from None
+    again = prove_rate(ts, fm, data.K, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES))
+    rows.append(RecheckRow.check(f"the rate bound proved again from the file's premises ({again.status}: "
+                                 f"{again.message})", again.status == "proved"))
+    if again.status == "proved" and again.bound is not None:
+        rows.append(RecheckRow.check(f"the stated box count {boxes} is the proof's {again.boxes}", again.boxes == boxes))
+        rows.append(RecheckRow(f"the stated proved bound >= the recomputed {np.array2string(again.bound, precision=6)}",
+                               float(np.min(stated - again.bound)), 0.0))
+    return rows
+
+
+def fuzzy_file_rows(cert: Certificate, data) -> list:
+    """Every condition of the module notes, rebuilt from the file (rows; an :class:`Uncovered` for a proof the
+    file cannot redo)."""
+    rec = (cert.bounds or {}).get("fuzzy_lyapunov")
+    if not isinstance(rec, dict):
+        raise bad(_KEY, "a fuzzy Lyapunov certificate states its matrices there")
+    r = data.A.shape[0]
+    if data.K.shape[0] not in (1, r):
+        raise bad("gains", f"holds {data.K.shape[0]} gains for {r} rules")
+    phi = _vector(f"{_KEY}/membership_rate", rec["membership_rate"], r)
+    fm, rows = _lmi_rows(cert, data, rec, phi)
+    c, level = _level_rows(cert, data, rec, fm.hull)
+    return rows + level + _rate_rows(cert, data, rec, fm, phi, c)
