@@ -38,6 +38,10 @@ SYNTHESIS = [
     ("P(h) degree 3, Polya 3 (dilated LMIs)", dict(lyapunov_degree=3, relaxation="polya", degree=3)),
     ("P(h) degree 4, Polya 4 (dilated LMIs)", dict(lyapunov_degree=4, relaxation="polya", degree=4)),
 ]
+NON_PDC = [
+    ("non-PDC, X(h) of degree 1, Polya 0 (Y_ii, Y_ij + Y_ji)", {}),
+    ("non-PDC, Polya 2", dict(relaxation="polya", degree=2)),
+]
 PUBLISHED = [("Lee & Kim 2014", 14.49), ("Tognetti, Oliveira & Peres 2011", 15.37)]
 
 
@@ -61,6 +65,15 @@ def main() -> None:
     for label, opts in SYNTHESIS:
         t0 = time.perf_counter()
         design = tsf.synthesize(plant, lyapunov="fuzzy", membership_rate="max", **opts)
+        seconds = time.perf_counter() - t0
+        cert = design.certificate
+        phi = cert.bounds["fuzzy_lyapunov"]["phi_max"] if cert.verified else float("nan")
+        print(f"{label:82s} {phi:8.3f} {'':5s} {seconds:7.1f} {cert.solve_seconds:8.2f} {cert.status}")
+    print()
+    print("the non-PDC law u = -F(h) X(h)^-1 x on the same pair (law='non-pdc'; convex, no multiplier search)")
+    for label, opts in NON_PDC:
+        t0 = time.perf_counter()
+        design = tsf.synthesize(plant, lyapunov="fuzzy", membership_rate="max", law="non-pdc", **opts)
         seconds = time.perf_counter() - t0
         cert = design.certificate
         phi = cert.bounds["fuzzy_lyapunov"]["phi_max"] if cert.verified else float("nan")

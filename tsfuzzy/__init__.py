@@ -33,6 +33,7 @@ if TYPE_CHECKING:  # for type checkers; at run time the names below load on firs
     from .ts import (AffinePremises, QuasiLPV, Rule, SchedulingVariable, StateExpression, TSModel, discretize,
                      local_model, sector_model)
     from .gains import Gains, rulewise_lqr
+    from .controllers.non_pdc import NonPDC
     from .controllers.pdc import PDC
     from .certificates import CERTIFICATE_SCHEMA, Certificate, Design, certify, synthesize
     from .lmi import RELAXATIONS
@@ -80,6 +81,7 @@ _LAZY: dict[str, str] = {
     "Gains": "tsfuzzy.gains",
     "rulewise_lqr": "tsfuzzy.gains",
     "PDC": "tsfuzzy.controllers.pdc",
+    "NonPDC": "tsfuzzy.controllers.non_pdc",
     "ObserverPDC": "tsfuzzy.controllers.observer",
     "CERTIFICATE_SCHEMA": "tsfuzzy.certificates",
     "Certificate": "tsfuzzy.certificates",
@@ -127,7 +129,7 @@ __all__ = [
     "simulate", "Simulation", "Reference", "Constant", "Step",
     "QuasiLPV", "SchedulingVariable", "TSModel", "AffinePremises", "StateExpression", "Rule", "sector_model", "local_model", "discretize", "ParameterBox", "uncertain_model",
     "largest_box", "RobustBox", "max_sampling_period", "SampledPeriod",
-    "Gains", "rulewise_lqr", "PDC", "ObserverPDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
+    "Gains", "rulewise_lqr", "PDC", "NonPDC", "ObserverPDC", "Certificate", "CERTIFICATE_SCHEMA", "Design", "certify", "synthesize",
     "RELAXATIONS", "FeasibilityMap", "feasibility_map", "friction_disturbance_model", "closed_loop_model",
     "inverted_pendulum", "pendulum_sector_model", "pendulum_two_rule_model",
     "SetpointRamp", "sweep", "robust_certification", "RobustMap", "write_report", "to_iosystem", "pdc_iosystem", "observer_iosystem", "quasi_lpv",

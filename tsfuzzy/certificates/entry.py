@@ -47,7 +47,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             rate_term: str = "auto",
             norm_bounded: tuple | None = None, sampling_period: float | None = None,
             measured: ArrayLike | None = None, observer_gains: ArrayLike | None = None,
-            premises: str | None = None) -> Certificate:
+            premises: str | None = None, law: str = "pdc") -> Certificate:
     """Is there a quadratic Lyapunov function for the PDC closed loop with these gains?
 
     Solves the LMIs of :mod:`tsfuzzy.certificates.families.pdc.formulation` with the
@@ -109,10 +109,11 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         ``cert.reasons`` which one binds and the largest value that is
         feasible (:mod:`tsfuzzy.certificates.families.pdc.diagnosis`; at most a few
         solves). The verdict never changes. False skips it.
-    lyapunov, membership_rate, lyapunov_degree, rate_term : optional
+    lyapunov, membership_rate, lyapunov_degree, rate_term, law : optional
         ``lyapunov="fuzzy"`` with ``membership_rate=phi`` (a number, one per
         rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
-        assuming |dh_k/dt| <= phi_k on its level set (sampled, not proved;
+        assuming |dh_k/dt| <= phi_k on its level set (proved by interval arithmetic when the model records its
+        memberships' structure, ``ts.premise_form``; sampled otherwise, and then "conditionally certified":
         :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). Default "quadratic".
         ``lyapunov_degree=g`` with it: P(h) a homogeneous polynomial of
         degree g in the memberships, the rate term checked exactly at the
@@ -122,7 +123,8 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         :func:`synthesize` has a form too). ``rate_term`` ("auto", "vertices", "slack"): the
         published conditions' rate term at the vertices of its polytope
         (exact) or bounded through a slack R; "auto" takes the vertices up to
-        16 of them.
+        16 of them. ``law``: "pdc" only (the gains given are PDC gains; a non-PDC law is designed by
+        :func:`synthesize`).
         ``lyapunov="parameter-dependent"`` on a model with ``uncertainty``:
         V = x^T (sum_k alpha_k P_k) x for every *constant* parameter of the
         box, ``degree`` its Pólya degree in alpha, ``decay_rate`` as above
@@ -186,7 +188,7 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                rate_term: str = "auto",
                norm_bounded: tuple | None = None, sampling_period: float | None = None,
                measured: ArrayLike | None = None, premises: str | None = None,
-               observer_gains: ArrayLike | None = None) -> Design:
+               observer_gains: ArrayLike | None = None, law: str = "pdc") -> Design:
     """Find PDC gains and their certificate together (X = P^-1, M_j = K_j X).
 
     A TS model without memberships (a polytope) gets one common gain. With a
@@ -285,11 +287,18 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
         ``degree=d`` their Pólya degree
         (:mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial_synthesis`;
         Clarabel only).
+    law : {"pdc", "non-pdc"}
+        With ``lyapunov="fuzzy"``, "non-pdc": the law u = -F(h) X(h)^-1 x with V = x^T X(h)^-1 x,
+        whose synthesis LMIs are convex (no multiplier search;
+        :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.non_pdc`, Clarabel only); ``relaxation="polya"``,
+        ``degree=d`` raise the Pólya degree of its double sum. The design's ``law`` is then the
+        controller (:class:`tsfuzzy.NonPDC`) and ``gains`` None; the certificate's gains are the law at
+        the rules, F_j X_j^-1.
 
     Returns
     -------
     Design
-        The gains (None when not certified), the certificate and the model.
+        The gains (None when not certified, or for a non-PDC law: ``law``), the certificate and the model.
 
     See Also
     --------

@@ -123,7 +123,15 @@ CERTIFICATE_FIELDS: dict[str, dict] = {
             "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"}, "reference": {"type": "string"}},
             optional=dict(_RATE_PROOF, M=_MATRIX, N=_MATRIX, mu=_NUMBER))},
                 "fuzzy Lyapunov function with P(h) = sum_alpha h^alpha P_k (P_k one per row of exponents), "
-                "assuming |dh_k/dt| <= membership_rate_k")]}),
+                "assuming |dh_k/dt| <= membership_rate_k"),
+        _strict({"fuzzy_lyapunov": _strict({  # the non-PDC law (fuzzy_lyapunov/non_pdc.py)
+            "law": {"enum": ["non-pdc"]}, "X_k": _MATRICES, "F_j": _MATRICES, "X_hi": _MATRIX,
+            "polya_degree": {"type": "integer", "minimum": 0}, "rate_term": {"enum": ["vertices"]},
+            "membership_rate": _VECTOR, "level": _NUMBER, "region_level": _NUMBER, "sampled_max_rate": _VECTOR,
+            "sample_points": {"type": "integer"}, "phi_max": _NUM_OR_NULL, "meaning": {"type": "string"},
+            "reference": {"type": "string"}}, optional=_RATE_PROOF)},
+                "the non-PDC law u = -F(h) X(h)^-1 x with V = x^T X(h)^-1 x, X(h) = sum_k h_k X_k, assuming "
+                "|dh_k/dt| <= membership_rate_k")]}),
     "input_bound": _nullable(_strict(_REQUESTED, "max |u| on the ellipsoid, a promise of the linear gain")),
     "output_bound": _nullable(_strict(dict(_REQUESTED, output={"type": "string"}), "max |c x| from x0")),
     "scaling": _nullable(_strict({"state": _VECTOR, "input": _VECTOR, "method": {"type": "string"}})),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,9 @@ class Design:
         The model the gains were synthesized for.
     observer_gains : ndarray of shape (r, n, p), or None
         The TS observer gains L_j of an observer-based design (``synthesize(ts, measured=...)``); None otherwise.
+    law : NonPDC or None
+        The controller of a non-PDC design (``synthesize(ts, lyapunov="fuzzy", law="non-pdc")``: u =
+        -F(h) X(h)^-1 x, :class:`tsfuzzy.NonPDC`; ``gains`` is then None); None otherwise.
     verified : bool
         ``certificate.verified``.
 
@@ -59,12 +63,15 @@ class Design:
     certificate: Certificate
     ts: object
     observer_gains: np.ndarray | None = None
+    law: Any = None
 
     @property
     def verified(self) -> bool:
         return self.certificate.verified
 
     def _gains_text(self) -> str:
+        if self.law is not None:
+            return f"non-PDC law F(h) X(h)^-1 ({len(self.law.X)} rules)"
         if self.gains is None:
             return "no gains"
         return "gains " + "x".join(str(s) for s in np.shape(self.gains))

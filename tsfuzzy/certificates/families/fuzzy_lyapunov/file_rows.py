@@ -12,7 +12,9 @@ From these alone, in numpy:
    recomputed from phi; a stored hull must be the one the coefficients give;
 2. the level set: each ellipsoid x^T P_b x <= c of the hull inside the
    region (so Omega_c = {V <= c} is), the stated region level that
-   largest c, P = P_hi above every P_b, the extents sqrt(c (P_hi^-1)_ss);
+   largest c, P = P_hi above every P_b, the extents sqrt(c (P_hi^-1)_ss) (a non-PDC law's
+   V = x^T X(h)^-1 x: |x_s| <= sqrt(c max_k (X_k)_ss) in the region, P_hi >= X(h)^-1 as
+   [[P_hi, I], [I, X_k]] > 0, X_hi >= X_k, the gains the law at the rules);
 3. the rate bound |dh_k/dt| <= phi_k on Omega_c. When the file says
    "certified", it must hold a proof, and the memberships' structure
    (``premises``) with every scheduling variable a formula
@@ -37,8 +39,9 @@ from ...core.certificate import Certificate
 from ...core.file_data import CLAIM_SLACK, RecheckRow, Uncovered, agreement_row, bad, extent_rows, matrix, scaling_of
 from ...core.verify import definiteness_margin, rounding_error
 from .lmis import FuzzySolution, rate_vertices, recheck_fuzzy
+from .non_pdc import InverseFuzzyMatrix, NonPDCSolution, recheck_non_pdc, upper_margin
 from .polynomial import PolynomialForm, PolynomialSolution, polya_terms, recheck_polynomial
-from .region import box_level
+from .region import box_level, reach_level
 
 __all__ = ["fuzzy_file_rows"]
 
@@ -94,15 +97,38 @@ def _multiplier_row(M, N, mu) -> list:
     return [RecheckRow(f"N = mu M with the stated mu = {mu:.9g}", 1e-12 - gap, 0.0)]
 
 
-def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[sp.FuzzyMatrix, list]:
-    """(the file's P(h), its LMI rows and the rows of its own consistency)."""
+def _non_pdc(cert: Certificate, data, rec: dict, phi, prob: dict, d) -> tuple[NonPDCSolution, list]:
+    """The non-PDC law of the file (X_k, F_j, X_hi), its LMI rows, and the rows that its stored gains are the
+    law at the rules (F_j X_j^-1) and X_hi is above every X_k."""
+    r, n, m = prob["r"], prob["n"], prob["m"]
+    X = matrix(f"{_KEY}/X_k", rec["X_k"], (r, n, n))
+    X = (X + np.swapaxes(X, 1, 2)) / 2
+    F = np.asarray(rec["F_j"], dtype=float)
+    F = matrix(f"{_KEY}/F_j", rec["F_j"], (F.shape[0] if F.ndim == 3 and F.shape[0] in (1, r) else r, m, n))
+    X_hi = matrix(f"{_KEY}/X_hi", rec["X_hi"], (n, n))
+    try:
+        sol = NonPDCSolution(X, F, phi, None, int(rec["polya_degree"]), (X_hi + X_hi.T) / 2)
+        gains = sol.K
+    except np.linalg.LinAlgError:
+        raise bad(f"{_KEY}/X_k", "holds a singular X_k") from None
+    _, _, lmis = recheck_non_pdc(prob, sol, cert.tolerance, d)
+    same = data.K.shape == gains.shape and bool(np.allclose(data.K, gains, rtol=1e-9, atol=0.0))
+    rows = [RecheckRow.check("the stated gains are the law at the rules, F_j X_j^-1", same)]
+    return sol, rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
+
+
+def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[tuple, list]:
+    """((the file's P(h): a FuzzyMatrix, or an InverseFuzzyMatrix for a non-PDC law; the law: the PDC gains
+    or the non-PDC law), the LMI rows and the rows of the file's own consistency)."""
     ev = _evidence(cert)
     r, n, m = data.A.shape[0], data.n, data.B.shape[2]
     prob = dict(A=data.A, B=data.B, K=data.K, n=n, m=m, r=r, pairs=tuple(ev.pairs), max_active=int(ev.max_active))
     d = scaling_of(cert, n, m).state
+    if rec.get("law") == "non-pdc":
+        law, rows = _non_pdc(cert, data, rec, phi, prob, d)
+        return (law.P, law.law), rows
     if "exponents" in rec:
         poly, rows = _polynomial(rec, r, n, prob["pairs"], prob["max_active"], data.K, phi)
-        fm = poly.P
         if poly.M is not None and poly.N is not None:
             from .polynomial_synthesis import recheck_finsler
 
@@ -110,22 +136,21 @@ def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[sp.FuzzyMatrix, 
             rows += _multiplier_row(poly.M, poly.N, poly.mu)
         else:
             _, _, lmis = recheck_polynomial(prob, poly, cert.tolerance, d)
+        fm = poly.P
     else:
-        term = rec.get("rate_term", "slack")
         Pk = matrix(f"{_KEY}/P_k", rec["P_k"], (r, n, n))
         Pk = (Pk + np.swapaxes(Pk, 1, 2)) / 2
         R = matrix(f"{_KEY}/R", rec["R"], (n, n))
         M, N = matrix(f"{_KEY}/M", rec["M"], (n, n)), matrix(f"{_KEY}/N", rec["N"], (n, n))
         mu = None if rec.get("mu") is None else float(rec["mu"])
         sol = FuzzySolution(P=Pk, R=(R + R.T) / 2, M=M, N=N, K=data.K, phi=phi, mu=mu, t=None,
-                            vertices=rate_vertices(phi) if term == "vertices" else None)
+                            vertices=rate_vertices(phi) if rec.get("rate_term", "slack") == "vertices" else None)
         _, _, lmis = recheck_fuzzy(prob, sol, cert.tolerance, d)
-        rows = _multiplier_row(M, N, mu)
-        fm = sp.FuzzyMatrix.linear(Pk)
-    return fm, rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
+        rows, fm = _multiplier_row(M, N, mu), sp.FuzzyMatrix.linear(Pk)
+    return (fm, data.K), rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
 
 
-def _level_rows(cert: Certificate, data, rec: dict, hull: np.ndarray) -> tuple[float, list]:
+def _level_rows(cert: Certificate, data, rec: dict, fm) -> tuple[float, list]:
     """The level c and the rows of the level set (module notes, step 2)."""
     roa, region = cert.region_of_attraction, cert.region
     if not roa or not region:
@@ -133,14 +158,19 @@ def _level_rows(cert: Certificate, data, rec: dict, hull: np.ndarray) -> tuple[f
     c = float(rec["level"])
     if not (np.isfinite(c) and c > 0):
         raise bad(f"{_KEY}/level", f"{c!r} must be a number > 0")
-    largest = box_level(hull, region, cert.state_names)
-    margins = [definiteness_margin(data.P - Pb, None, rounding_error(np.abs(data.P) + np.abs(Pb))) for Pb in hull]
+    if isinstance(fm, InverseFuzzyMatrix):  # Omega_c reaches |x_s| <= sqrt(c max_k (X_k)_ss)
+        largest = reach_level(fm.reach(), region, cert.state_names)
+        upper = RecheckRow("[[P_hi, I], [I, X_k]] > 0", upper_margin(data.P, fm.X), 0.0)
+    else:
+        largest = box_level(fm.hull, region, cert.state_names)
+        upper = RecheckRow("P_hi - P_k > 0", min(definiteness_margin(data.P - Pb, None, rounding_error(
+            np.abs(data.P) + np.abs(Pb))) for Pb in fm.hull), 0.0)
     rows = [RecheckRow.check(f"the region of attraction's level {roa['level']!r} is the level c = {c:.9g}",
                              float(roa["level"]) == c),
             RecheckRow(f"each ellipsoid x^T P_b x <= {c:.6g} of P(h)'s hull inside the region (so Omega_c is)",
                        (largest * (1 + CLAIM_SLACK) - c) / max(largest, 1e-300), 0.0),
             agreement_row("the region level (the largest c that fits the region)", rec["region_level"], largest),
-            RecheckRow("P_hi - P_k > 0", min(margins), 0.0)]
+            upper]
     if rec.get("phi_max") is not None:
         phi = np.asarray(rec["membership_rate"], dtype=float)
         rows.append(RecheckRow.check(f"phi_max = {rec['phi_max']!r} is the rate every LMI was built with",
@@ -148,7 +178,7 @@ def _level_rows(cert: Certificate, data, rec: dict, hull: np.ndarray) -> tuple[f
     return c, rows + extent_rows(cert, np.linalg.inv(data.P))
 
 
-def _rate_rows(cert: Certificate, data, rec: dict, fm, phi, c: float) -> list:
+def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> list:
     """The rate bound (module notes, step 3)."""
     proof = rec.get("rate_proof")
     if cert.status != "certified":
@@ -177,7 +207,7 @@ def _rate_rows(cert: Certificate, data, rec: dict, fm, phi, c: float) -> list:
                                    premise_form=form)
     except (TsfuzzyError, KeyError, TypeError, ValueError) as exc:
         raise bad(f"{_KEY}/premises", f"is not a structure of the memberships ({exc})") from None
-    again = prove_rate(ts, fm, data.K, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES))
+    again = prove_rate(ts, fm, law, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES))
     rows.append(RecheckRow.check(f"the rate bound proved again from the file's premises ({again.status}: "
                                  f"{again.message})", again.status == "proved"))
     if again.status == "proved" and again.bound is not None:
@@ -197,6 +227,6 @@ def fuzzy_file_rows(cert: Certificate, data) -> list:
     if data.K.shape[0] not in (1, r):
         raise bad("gains", f"holds {data.K.shape[0]} gains for {r} rules")
     phi = _vector(f"{_KEY}/membership_rate", rec["membership_rate"], r)
-    fm, rows = _lmi_rows(cert, data, rec, phi)
-    c, level = _level_rows(cert, data, rec, fm.hull)
-    return rows + level + _rate_rows(cert, data, rec, fm, phi, c)
+    (fm, law), rows = _lmi_rows(cert, data, rec, phi)
+    c, level = _level_rows(cert, data, rec, fm)
+    return rows + level + _rate_rows(cert, data, rec, fm, law, phi, c)

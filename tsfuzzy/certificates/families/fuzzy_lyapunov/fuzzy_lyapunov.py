@@ -98,6 +98,8 @@ from ...core.evidence import Evidence, names_and_units
 from .build import max_rate, search
 from .lmis import FuzzySolution, check_fuzzy_model, check_membership_rate, fuzzy_blocks, recheck_fuzzy
 from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
+from .non_pdc import LAWS, NonPDCSolution, search_non_pdc
+from .non_pdc import REFERENCE as NON_PDC_REFERENCE
 from .polynomial import PolynomialForm, PolynomialSolution, rate_vertices, search_polynomial
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
@@ -113,6 +115,8 @@ REFERENCE = ("fuzzy Lyapunov function V = x^T (sum_k h_k P_k) x with |dh_k/dt| <
 RELAXATION = "fuzzy-triple-sum"
 #: the same for the polynomial P(h) with the rate term at its vertices (``lyapunov_degree=g``)
 POLYNOMIAL_RELAXATION = "fuzzy-polynomial"
+#: and for the non-PDC law (``law="non-pdc"``)
+NON_PDC_RELAXATION = "fuzzy-non-pdc"
 
 
 KIND = "fuzzy-lyapunov"
@@ -153,22 +157,23 @@ def _region_claims(ts, sol) -> dict:
     c_region = region_level(ts, sol.P)
     P_hi, hi_margin = inner_matrix(sol.P)
     structured = getattr(ts, "premise_form", None) is not None
+    law = getattr(sol, "law", sol.K)  # the non-PDC law, or the PDC gains
 
     def claims(lv: dict, **more) -> dict:
         return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
                     sampled_level=lv["level"], refuted=None, **more)
 
-    lv = rate_level(ts, sol.P, sol.K, sol.phi, c_region, coarse=structured)
+    lv = rate_level(ts, sol.P, law, sol.phi, c_region, coarse=structured)
     if not structured or not lv["ok"]:
-        return claims(lv if not structured else rate_level(ts, sol.P, sol.K, sol.phi, c_region))
+        return claims(lv if not structured else rate_level(ts, sol.P, law, sol.phi, c_region))
     ratio = float(np.max(np.asarray(lv["max_rates"]) / sol.phi))
-    proof, attempts = proved_level(ts, sol.P, sol.K, sol.phi, lv["level"], ratio)
+    proof, attempts = proved_level(ts, sol.P, law, sol.phi, lv["level"], ratio)
     # each refuted point with V there: a level c >= V(point) holds it and cannot be certified, proved or not
     refuted = [(lyapunov_value_at(ts, sol.P, a.point), a) for a in attempts if a.status == "refuted"]
     cap = min((v for v, _ in refuted), default=np.inf)
     if proof is not None and proof.level < cap:
         return dict(claims(lv), proof=proof, attempts=attempts, level=proof.level)
-    out = dict(claims(rate_level(ts, sol.P, sol.K, sol.phi, c_region)), attempts=attempts)
+    out = dict(claims(rate_level(ts, sol.P, law, sol.phi, c_region)), attempts=attempts)
     if refuted and out["ok"]:  # the sample missed what the proof found: no level rests on that sample
         out.update(refuted=min(refuted, key=lambda va: va[0]), ok=False)
     return out
@@ -200,6 +205,17 @@ def _rate_failure(ts, sol, lv: dict) -> str:
 def _record(sol) -> tuple[dict, str, str, str]:
     """The form's own fields of ``bounds["fuzzy_lyapunov"]``, the V written out, a note on the form, and the
     name of the matrices whose ellipsoids cover Omega_c."""
+    if isinstance(sol, NonPDCSolution):
+        return ({"law": "non-pdc", "X_k": sol.X.tolist(), "F_j": sol.F.tolist(), "X_hi": sol.P.X_hi.tolist(),
+                 "polya_degree": sol.polya, "rate_term": "vertices"},
+                "x^T (sum_k h_k(x) X_k)^-1 x",
+                f"conditions: the non-PDC law u = -F(h) X(h)^-1 x with F(h) = sum_j h_j F_j, X(h) = sum_k h_k X_k "
+                f"(Guerra & Vermeiren 2004; in continuous time Guerra, Bernal, Guelton & Labiod 2012): He(A(h) X(h) "
+                f"- B(h) F(h)) - sum_k (dh_k/dt) X_k < 0 at the {len(rate_vertices(sol.phi))} vertices of "
+                f"{{|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}}, Pólya degree {sol.polya}; the gains stored are the "
+                "law's values at the rules, K_j = F_j X_j^-1 (between the rules the law is not their PDC "
+                "interpolation: run Design.law, tsf.NonPDC)",
+                "X_hi >= every X_k (numpy-checked), so Omega_c lies in x^T X_hi^-1 x <= c")
     if isinstance(sol, PolynomialSolution):
         fm = sol.P
         own = {"P_k": fm.coefficients.tolist(), "exponents": fm.exponents.tolist(), "hull": fm.hull.tolist(),
@@ -229,6 +245,11 @@ def _record(sol) -> tuple[dict, str, str, str]:
              "N": np.asarray(sol.N).tolist(), "mu": sol.mu,
              "rate_term": "slack" if sol.vertices is None else "vertices"},
             "x^T (sum_k h_k(x) P_k) x", note, "")
+
+
+def _upper_label(sol) -> str:
+    """The label of the check that P = P_hi lies above P(h) (the inner ellipsoid reported)."""
+    return "[[P_hi, I], [I, X_k]] > 0" if isinstance(sol, NonPDCSolution) else "P_hi - P_k > 0"
 
 
 def _evidence(ts, prob: dict) -> Evidence:
@@ -308,7 +329,7 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
                        region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl}, evidence=_evidence(ts, prob),
-                       conditions=tuple(res["found"]["rows"]) + (("P_hi - P_k > 0", rg["hi_margin"]),), **base)
+                       conditions=tuple(res["found"]["rows"]) + ((_upper_label(sol), rg["hi_margin"]),), **base)
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
@@ -355,32 +376,66 @@ def _rate_term(ts, rate_term, phi, form) -> str:
     return "vertices" if len(rate_vertices(rates)) <= AUTO_VERTICES else "slack"
 
 
+def _law(law: str, synthesis: bool, form, rate_term: str, relaxation, degree) -> int | None:
+    """The Pólya degree of the non-PDC conditions (``law="non-pdc"``), or None for the PDC law."""
+    from ...._validation import check_choice
+    from ....exceptions import ParameterError
+
+    choice = check_choice("law", law, LAWS, normalize=str.lower)
+    if choice == "pdc":
+        return None
+    if not synthesis:
+        raise ParameterError("law='non-pdc' designs F_j and X_k with synthesize(..., lyapunov='fuzzy', "
+                             "law='non-pdc'); certify takes PDC gains")
+    if form is not None:
+        raise ParameterError("law='non-pdc' takes X(h) = sum_k h_k X_k (degree 1): leave lyapunov_degree out (the "
+                             "Pólya degree of its double sum is relaxation='polya', degree=d)")
+    if str(rate_term).lower() == "slack":
+        raise ParameterError('law=\'non-pdc\' checks the rate term at its vertices: leave rate_term at "auto"')
+    rel = relaxation.lower() if isinstance(relaxation, str) else relaxation
+    if rel not in ("wtg1996", "polya"):
+        raise ParameterError(f"with law='non-pdc' the relaxation is 'wtg1996' (the default: Pólya degree 0) or "
+                             f"'polya' with degree=d; got {relaxation!r}")
+    if rel != "polya" and degree != 1:
+        raise ParameterError(f"degree={degree!r} applies to relaxation='polya' only; leave it at 1")
+    from ...._validation import check_integer
+
+    return check_integer("degree", degree, minimum=0, maximum=30) if rel == "polya" else 0
+
+
 def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                       scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                      degree: int = 1, rate_term: str = "auto"):
-    """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or None)."""
+                      degree: int = 1, rate_term: str = "auto", law: str = "pdc"):
+    """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or the
+    :class:`.non_pdc.NonPDCSolution` of a non-PDC law, or None)."""
     from ...core.arguments import check_arguments
     from ...core.common import base_fields, check_gains, necessary_conditions, refusal_certificate, setup_for
 
     synthesis = gains is None
     ts = check_fuzzy_model(ts)
     phi = check_membership_rate(ts, membership_rate)
-    form = _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
-    term = _rate_term(ts, rate_term, phi, form)
+    polya = _law(law, synthesis, lyapunov_degree, rate_term, relaxation, degree)
+    form = None if polya is not None else _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
+    term = "vertices" if polya is not None else _rate_term(ts, rate_term, phi, form)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
     K = None if synthesis else check_gains(ts, gains)
     setup = setup_for(ts, K, "wtg1996", 1)
     reasons, diagnosis = necessary_conditions(ts, K, synthesis)
     base = dict(base_fields(ts, setup, args.solver, args.tolerance, diagnosis, family="fuzzy-lyapunov"), kind=KIND,
-                relaxation=RELAXATION if form is None else POLYNOMIAL_RELAXATION,
-                relaxation_reference=REFERENCE if form is None else POLYNOMIAL_REFERENCE,
-                degree=1 if form is None else form.polya)
+                relaxation=(NON_PDC_RELAXATION if polya is not None else RELAXATION if form is None else
+                            POLYNOMIAL_RELAXATION),
+                relaxation_reference=(NON_PDC_REFERENCE if polya is not None else REFERENCE if form is None else
+                                      POLYNOMIAL_REFERENCE),
+                degree=polya if polya is not None else 1 if form is None else form.polya)
     if reasons:
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
     prob = dict(_problem(ts, K, setup, args), rate_term=term, region_widths=_region_widths(ts))
-    if form is None:
+    if polya is not None:
+        def search_at(p, rates, tol):
+            return search_non_pdc(p, rates, tol, polya)
+    elif form is None:
         search_at = search
     elif synthesis:
         from .polynomial_synthesis import search_polynomial_synthesis
@@ -402,7 +457,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         if isinstance(phi, str):
             why = f'membership_rate="max": no phi in [1e-4, 1e4] certifies; at phi = {res["phi_fail"]:g}: {why}'
         last = res.get("last")
-        P_last = None if last is None else (last.P.hull[0] if form is not None else last.P[0])
+        P_last = None if last is None else (last.P.hull[0] if form is not None or polya is not None else last.P[0])
         return _not_certified(base, res, K, (why,), rows=res.get("rows", ()), P=P_last), None
     sol = found["solution"]
     rg = _region_claims(ts, sol)
@@ -419,12 +474,12 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         return _not_certified(base, dict(res, worst=found["worst"]), sol.K, (why,), rows=found["rows"],
                               P=rg["P_hi"]), None
     cert = _certified(ts, base, res, sol, rg, rate_max, prob)
-    return cert, sol.K
+    return cert, (sol if polya is not None else sol.K)
 
 
 def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                   scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                  degree: int = 1, rate_term: str = "auto") -> Certificate:
+                  degree: int = 1, rate_term: str = "auto", law: str = "pdc") -> Certificate:
     """A fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x of the PDC loop with these gains.
 
     Parameters
@@ -454,6 +509,9 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
         sum_k phi_k (P_k + R) with a slack R (fewer LMIs). "auto": the vertices
         up to :data:`AUTO_VERTICES` of them (2 for two rules, 6 for three or
         four, 70 for eight), the slack beyond.
+    law : {"pdc", "non-pdc"}
+        "pdc" here (gains given are PDC gains); "non-pdc" for
+        :func:`synthesize_fuzzy` only (:mod:`.non_pdc`).
 
     Returns
     -------
@@ -483,13 +541,13 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     """
     cert, _ = fuzzy_certificate(ts, gains, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree, rate_term=rate_term)
+                                degree=degree, rate_term=rate_term, law=law)
     return cert
 
 
 def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
                      lyapunov_degree: int | None = None, relaxation: str = "wtg1996", degree: int = 1,
-                     rate_term: str = "auto"):
+                     rate_term: str = "auto", law: str = "pdc"):
     """PDC gains with a fuzzy Lyapunov certificate (variables Pt_k, Rt, Y, Z_j; K_j = Z_j Y^-1).
 
     Parameters are those of :func:`certify_fuzzy` (without ``gains``);
@@ -501,11 +559,16 @@ def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance
     Returns
     -------
     Design
-        Gains None when not certified.
+        Gains None when not certified; with ``law="non-pdc"`` gains None and ``law`` the
+        :class:`~tsfuzzy.NonPDC` controller (:mod:`.non_pdc`).
     """
+    from ....controllers.non_pdc import NonPDC
     from ...core.common import Design
 
     cert, K = fuzzy_certificate(ts, None, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree, rate_term=rate_term)
+                                degree=degree, rate_term=rate_term, law=law)
+    if isinstance(K, NonPDCSolution):
+        return Design(gains=None, certificate=cert, ts=ts,
+                      law=NonPDC(ts, K.F, K.X) if cert.verified else None)
     return Design(gains=K if cert.verified else None, certificate=cert, ts=ts)

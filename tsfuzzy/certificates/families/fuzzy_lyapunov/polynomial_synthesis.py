@@ -57,7 +57,7 @@ from .lmis import rate_vertices
 from .polynomial import (MAX_CONDITIONS, PolynomialForm, PolynomialSolution, exponents_of, polya_terms,
                          rate_polynomial)
 
-__all__ = ["finsler_conditions", "recheck_finsler", "search_polynomial_synthesis"]
+__all__ = ["finsler_conditions", "recheck_finsler", "search_polynomial_synthesis", "synthesis_scalings"]
 
 
 def _degree(form: PolynomialForm) -> int:
@@ -183,7 +183,7 @@ def _synthesis_lmis(A, B, v: dict, exps, names, vertices, form: PolynomialForm, 
     return out
 
 
-def _scalings(prob: dict) -> list:
+def synthesis_scalings(prob: dict) -> list:
     """The region's half-widths as the state scaling first (the level set must fit the region, so a state in
     other units than the others would otherwise get almost no room), then :func:`.core.search.rule_scalings`."""
     out = []
@@ -237,7 +237,7 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
     names = {a: "Pt" + "_".join(map(str, a)) for a in exps}
     specs = [VarSpec(names[a], (n, n), True) for a in exps] + [VarSpec("Y", (n, n))]
     specs += [VarSpec(f"Z{j}", (m, n)) for j in range(nz)] + [VarSpec("t", ())]
-    for sc in _scalings(prob):
+    for sc in synthesis_scalings(prob):
         A_s, B_s, _ = scaled_rules(dict(prob, K=None), sc)
         A, B = list(A_s), list(B_s)
         for mu in MUS:

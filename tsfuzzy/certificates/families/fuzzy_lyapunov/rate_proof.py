@@ -47,7 +47,8 @@ from ....exceptions import NotEnclosableError
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ....ts.derivatives import gradient_enclosure
 from ....ts.intervals import DomainError, Interval
-from .region import level_extent, lyapunov_value_at, pdc_velocity
+from .laws import NonPDCLaw, flow_enclosure, loop_velocity
+from .region import level_extent, lyapunov_value_at
 
 __all__ = ["RateProof", "prove_rate", "proved_level", "MAX_BOXES"]
 
@@ -87,27 +88,6 @@ class RateProof:
     level: float = field(default=0.0)
 
 
-def _closed_loops(ts, K) -> tuple[np.ndarray, np.ndarray]:
-    """The G_ij = A_i - B_i K_j (as computed) and |A_i| + |B_i| |K_j| (which bounds their rounding)."""
-    A, B = np.asarray(ts.As, dtype=float), np.asarray(ts.Bs, dtype=float)
-    K = np.asarray(K, dtype=float)
-    pairs = [(i, j) for i in range(A.shape[0]) for j in range(K.shape[0])]
-    return (np.array([A[i] - B[i] @ K[j] for i, j in pairs]),
-            np.array([np.abs(A[i]) + np.abs(B[i]) @ np.abs(K[j]) for i, j in pairs]))
-
-
-def _flow_box(G, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per state, an interval holding (G x)_s for every exact G_ij of the stack and x of the box: the
-    computed G's centre-radius form, padded outwards by the rounding of forming G and of the products."""
-    G, Gmag = G
-    c, r = (lo + hi) / 2, (hi - lo) / 2
-    mid = G @ c
-    rad = np.abs(G) @ r
-    m = G.shape[1] + G.shape[2]
-    pad = 8 * (m + 4) * _EPS * (Gmag @ (np.abs(c) + r)) + 1e-300
-    return (mid - rad - pad).min(axis=0), (mid + rad + pad).max(axis=0)
-
-
 def _quadratic_lower(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """A lower bound of x^T P_b x over the box, per matrix of the stack (interval arithmetic, padded)."""
     n = lo.shape[0]
@@ -125,9 +105,10 @@ def _quadratic_lower(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
     return total - 4 * (n * n + 2) * _EPS * scale
 
 
-def _interval_rate(form, G, lo, hi) -> np.ndarray:
-    """Per rule, an upper bound of |dh_j/dt| over the box (module notes, steps 2-3)."""
-    flo, fhi = _flow_box(G, lo, hi)
+def _interval_rate(form, flow, lo, hi) -> np.ndarray:
+    """Per rule, an upper bound of |dh_j/dt| over the box (module notes, steps 2-3); ``flow(lo, hi)`` encloses x'
+    there (:func:`.laws.flow_enclosure`)."""
+    flo, fhi = flow(lo, hi)
     flow = [Interval(float(a), float(b)) for a, b in zip(flo, fhi)]
     p = len(form.functions)
     speed, w_lo, w_hi = np.zeros(p), np.zeros(p), np.zeros(p)
@@ -151,7 +132,7 @@ def _interval_rate(form, G, lo, hi) -> np.ndarray:
 
 def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
     """|dh_j/dt| at the point x along the TS closed loop, by the structure's formula (floats)."""
-    xdot = pdc_velocity(ts, K, x[None])[1][0]
+    xdot = loop_velocity(ts, K, x[None])[1][0]
     p = len(form.functions)
     w = form.weights(x[None])[0]
     dw = np.zeros(p)
@@ -172,13 +153,14 @@ def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
 def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> RateProof:
     """Prove or refute |dh_k/dt| <= phi_k on Omega_c = {x^T P(h(x)) x <= level} (module notes).
 
-    ``ts.premise_form`` must be set; ``P`` a stack (r, n, n) or a FuzzyMatrix; ``K`` (rules or 1, m, n).
+    ``ts.premise_form`` must be set; ``P`` a stack (r, n, n), a FuzzyMatrix or an InverseFuzzyMatrix; ``K``
+    the law: PDC gains (rules or 1, m, n) or a :class:`~.laws.NonPDCLaw`.
     """
     form = ts.premise_form
-    fm = P if isinstance(P, FuzzyMatrix) else FuzzyMatrix.linear(P)
+    fm = P if isinstance(P, FuzzyMatrix) or hasattr(P, "X_hi") else FuzzyMatrix.linear(P)
     phi = np.asarray(phi, dtype=float)
-    K = np.asarray(K, dtype=float)
-    G = _closed_loops(ts, K)
+    K = K if isinstance(K, NonPDCLaw) else np.asarray(K, dtype=float)
+    G = flow_enclosure(ts, K, level)
     # the box of Omega_c's cover, padded for the rounding of the inverses it comes from
     cond = max(float(np.linalg.cond(Pb)) for Pb in fm.hull)
     e = level_extent(fm, level) * (1 + 1e-9 + 16 * fm.hull.shape[1] * cond * _EPS)

@@ -33,8 +33,9 @@ import numpy as np
 from ....exceptions import ParameterError
 from ....lmi.simplex_polynomial import FuzzyMatrix
 from ...core.verify import definiteness_margin, rounding_error
+from .laws import loop_velocity
 
-__all__ = ["FuzzyMatrix", "fuzzy_matrix", "region_level", "box_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
+__all__ = ["FuzzyMatrix", "fuzzy_matrix", "region_level", "box_level", "reach_level", "sample_level_set", "lyapunov_values", "level_extent", "membership_rates", "rate_level",
            "inner_matrix", "sample_warnings",
            "RAYS", "MAX_RAYS", "RADII", "LINE_POINTS", "SEED"]
 
@@ -50,15 +51,27 @@ SEED = 20030401
 JUMP_RATIO = 10.0
 
 
-def fuzzy_matrix(P) -> FuzzyMatrix:
-    """``P`` as a :class:`FuzzyMatrix`: itself, or the stack (r, n, n) of a linear P(h) = sum_k h_k P_k."""
-    return P if isinstance(P, FuzzyMatrix) else FuzzyMatrix.linear(P)
+def fuzzy_matrix(P):
+    """``P`` as a :class:`FuzzyMatrix` (itself, or the stack (r, n, n) of a linear P(h) = sum_k h_k P_k), or an
+    :class:`~.non_pdc.InverseFuzzyMatrix` as it is (both have ``hull``, whose ellipsoids cover Omega_c, and
+    ``at``)."""
+    if isinstance(P, FuzzyMatrix) or hasattr(P, "X_hi"):
+        return P
+    return FuzzyMatrix.linear(P)
 
 
 def region_level(ts, P) -> float:
     """The largest c with every ellipsoid {x^T P_k x <= c} inside the region's box (the states it bounds);
     for a polynomial P(h), the ellipsoids of its hull (whose union holds Omega_c)."""
+    if hasattr(P, "reach"):  # P(h) = X(h)^-1: |x_s| <= sqrt(c max_k (X_k)_ss) on Omega_c
+        return reach_level(P.reach(), ts.region, ts.state_names)
     return box_level(fuzzy_matrix(P).hull, ts.region, ts.state_names)
+
+
+def reach_level(reach, region, state_names) -> float:
+    """The largest c with sqrt(c reach_s) <= min(-lo, hi) for every state s the box ``region`` bounds."""
+    names = list(state_names)
+    return float(min(min(-lo, hi) ** 2 / reach[names.index(name)] for name, (lo, hi) in region.items()))
 
 
 def box_level(hull, region, state_names) -> float:
@@ -86,7 +99,10 @@ def lyapunov_value_at(ts, P, x) -> float:
 
 
 def level_extent(P, c: float) -> np.ndarray:
-    """Per state, the largest |x_s| on the union of the ellipsoids x^T P_k x <= c (which holds Omega_c)."""
+    """Per state, the largest |x_s| on the union of the ellipsoids x^T P_k x <= c (which holds Omega_c); for
+    P(h) = X(h)^-1, sqrt(c max_k (X_k)_ss)."""
+    if hasattr(P, "reach"):
+        return np.sqrt(c * P.reach())
     return np.sqrt(c * np.max([np.diag(np.linalg.inv(Pk)) for Pk in fuzzy_matrix(P).hull], axis=0))
 
 
@@ -168,22 +184,14 @@ def _secants(ts, X: np.ndarray, xdot: np.ndarray, delta: np.ndarray) -> np.ndarr
     return np.maximum(coord, flow)
 
 
-def pdc_velocity(ts, K: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(h(X), x') at the rows of X (N, n) along the TS closed loop with the PDC law u = -sum_j h_j K_j x
-    (``K`` (rules or 1, m, n))."""
-    h = ts.memberships(X)
-    Kx = np.einsum("jmn,Nn->Njm", K, X)  # (N, rules or 1, m)
-    u = -(np.einsum("Nj,Njm->Nm", h, Kx) if K.shape[0] > 1 else Kx[:, 0, :])
-    return h, ts.dynamics(X, u)
-
-
 def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
                      delta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|dh/dt| at the rows of X along the TS closed loop: (tiny-step estimate, secant estimate, h(X)).
 
     The tiny step is (dh/dx by central differences of step 1e-6 ``extent``)
     times x'; the secants (step ``delta`` per point, zeros when None) are
-    those of the module notes. ``K`` is (rules or 1, m, n).
+    those of the module notes. ``K`` is the law: PDC gains (rules or 1, m, n) or a non-PDC law
+    (:func:`.laws.loop_velocity`).
     """
     N, n = X.shape
     step = 1e-6 * np.maximum(extent, 1e-12)
@@ -191,7 +199,7 @@ def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
     Xp = (X[None, :, :] + E[:, None, :]).reshape(-1, n)
     Xm = (X[None, :, :] - E[:, None, :]).reshape(-1, n)
     J = (ts.memberships(Xp) - ts.memberships(Xm)).reshape(n, N, -1) / (2 * step[:, None, None])  # (n, N, r)
-    h, xdot = pdc_velocity(ts, K, X)
+    h, xdot = loop_velocity(ts, K, X)
     tiny = np.abs(np.einsum("sNk,Ns->Nk", J, xdot))
     secant = np.zeros_like(tiny) if delta is None else _secants(ts, X, xdot, delta)
     return tiny, secant, h
@@ -269,11 +277,14 @@ def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30, coarse: bool 
 
 def inner_matrix(P) -> tuple[np.ndarray, float]:
     """P_hi >= P_k for every k (numpy-checked, strictly: P_hi - P_k > 0), and the smallest such margin
-    (for a polynomial P(h), P_hi above every matrix of its hull, so P_hi >= P(h)).
+    (for a polynomial P(h), P_hi above every matrix of its hull, so P_hi >= P(h); for P(h) = X(h)^-1,
+    :meth:`~.non_pdc.InverseFuzzyMatrix.inner`).
 
     P_hi = lambda S with S the mean of the P_k and lambda slightly above the
     largest eigenvalue of S^-1/2 P_k S^-1/2 over k.
     """
+    if hasattr(P, "inner"):
+        return P.inner()
     P = fuzzy_matrix(P).hull
     S = P.mean(axis=0)
     w, V = np.linalg.eigh(S)
