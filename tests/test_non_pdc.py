@@ -118,3 +118,79 @@ def test_what_it_refuses():
         tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=1.0, law="nonpdc")
     with pytest.raises(ParameterError, match="law"):
         tsf.synthesize(ts, law="non-pdc")  # a quadratic V: the option belongs to lyapunov="fuzzy"
+
+
+def test_an_input_bound_is_imposed_and_met_on_the_plant():
+    """input_bound=2: the clip never acts in the certified set, by a tight simulation of the plant from the
+    boundary of the reported region; the free design's law reaches far beyond it on its own set."""
+    ts = thw2003_model(actuated=True)
+    d = tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=2.5, law="non-pdc", input_bound=2.0)
+    cert = d.certificate
+    assert cert.status == "certified" and cert.input_bound["requested"] == 2.0
+    assert cert.input_bound["achieved"] <= 2.0 and cert.bounds["fuzzy_lyapunov"]["level"] <= 1.0
+    P, c = np.asarray(cert.P), cert.region_of_attraction["level"]
+    plant, _ = thw2003_plant()
+    w, V = np.linalg.eigh(P)
+    peak = 0.0
+    for k in range(3):
+        u = V @ np.array([np.cos(k), np.sin(k), np.cos(2 * k)])
+        x0 = u * np.sqrt(c / (u @ P @ u)) * (1 - 1e-9)
+        sim = tsf.simulate(plant, d.law, 5.0, x0=x0, method="radau", rtol=1e-9)
+        peak = max(peak, float(np.abs(sim.u).max()))
+    assert 0.1 < peak <= 2.0
+    doc = json.loads(cert.to_json())
+    assert exit_status(recheck_file(json.dumps(doc))) == 0
+    bad = copy.deepcopy(doc)
+    bad["input_bound"]["requested"] = 0.5 * doc["input_bound"]["achieved"]  # a bound the law does not keep
+    assert exit_status(recheck_file(json.dumps(bad))) == 1
+    free = tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=2.5, law="non-pdc").certificate
+    assert free.input_bound is None
+    with pytest.raises(ParameterError, match="non-PDC"):
+        tsf.synthesize(ts, lyapunov="fuzzy", membership_rate=2.5, input_bound=2.0)
+
+
+def test_the_shipped_design_thw2003_non_pdc_runs_judged_within_its_bound():
+    """designs/thw2003_non_pdc.toml: certified, every validation run starts in the reported ellipsoid, keeps
+    V = x^T X(h)^-1 x (from the file's X_k, here) nonincreasing and |u| <= input_bound (the clip never acts)."""
+    from pathlib import Path
+
+    from tsfuzzy.design.pipeline import run_design
+    from tsfuzzy.design.spec import load_design
+    from tsfuzzy.reports.design_report import design_certificate_json
+
+    result = run_design(load_design(Path(__file__).resolve().parents[1] / "designs" / "thw2003_non_pdc.toml"))
+    doc = json.loads(design_certificate_json(result))
+    assert doc["status"] == "certified" and doc["validation"]["verdict"] == "agrees"
+    assert doc["validation"]["contradicts"] == 0 and doc["input_bound"]["requested"] == 2.0
+    assert exit_status(recheck_file(json.dumps(doc))) == 0
+    fl = doc["bounds"]["fuzzy_lyapunov"]
+    X, c, P = np.array(fl["X_k"]), fl["level"], np.array(doc["P"])
+    assert len(result.runs) >= 8
+    for sim in result.runs:
+        x = sim.x
+        assert x[0] @ P @ x[0] <= c * (1 + 1e-9)
+        h1 = (1 + np.sin(x[:, 0])) / 2
+        Xh = h1[:, None, None] * X[0] + (1 - h1)[:, None, None] * X[1]
+        V = np.einsum("ta,tab,tb->t", x, np.linalg.inv(Xh), x)
+        assert np.all(np.diff(V) <= 1e-3 * V[:-1] + 1e-9 * V[0])
+        assert np.abs(sim.u).max() <= 2.0
+
+
+@pytest.mark.parametrize("edit, words", [
+    (('law = "non-pdc"', 'law = "nonpdc"'), "must be one of"),
+    (('lyapunov = "fuzzy"\n', ''), "applies to lyapunov = 'fuzzy' only"),
+    (('law = "non-pdc"\n', ''), "input_bound"),  # the PDC fuzzy conditions impose no input bound
+    (('input_bound = 2.0', 'lyapunov_degree = 2'), "does not apply with law = 'non-pdc'"),
+])
+def test_bad_non_pdc_keys_are_refused_by_name(edit, words, tmp_path):
+    from pathlib import Path
+
+    from tsfuzzy.design.spec import load_design
+    from tsfuzzy.exceptions import DesignFileError
+
+    text = (Path(__file__).resolve().parents[1] / "designs" / "thw2003_non_pdc.toml").read_text()
+    assert edit[0] in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(*edit))
+    with pytest.raises(DesignFileError, match=words):
+        load_design(path)

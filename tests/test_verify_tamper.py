@@ -126,6 +126,7 @@ NOT_CLAIMS = [
     (r"model/info/.*", "premise"), (r"model/uncertainty/\w+/nominal", "premise"), (r"saturation/(T|auxiliary_gains)/[\d/]+", "claim data"),
     (r"bounds/(C|D)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/(P_k|R|M|N)/[\d/]+", "claim data"),
     (r"bounds/fuzzy_lyapunov/(sampled_max_rate/\d+|sample_points)", "record"),
+    (r"bounds/fuzzy_lyapunov/(X_k|F_j|X_hi)/[\d/]+", "claim data"), (r"bounds/fuzzy_lyapunov/polya_degree", "evidence"),
     (r"bounds/fuzzy_lyapunov/premises/(bounds|vertices)/[\d/]+", "evidence"),  # the memberships, as the rules are
     (r"bounds/cost/(Q|R|x0)/[\d/]+", "claim data"),
     (r"bounds/sampled_data/(P2|P3|R|S|U|N)/[\d/]+", "claim data"),

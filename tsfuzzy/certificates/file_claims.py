@@ -42,7 +42,7 @@ _PROVED: dict[str, frozenset] = {
     "norm-bounded": frozenset({"decay_rate", "bounds:norm_bounded", "region_of_attraction"}),
     "sampled-data": frozenset({"decay_rate", "input_bound", "bounds:sampled_data", "region_of_attraction"}),
     "observer-based": frozenset({"decay_rate", "input_bound", "bounds:observer", "region_of_attraction"}),
-    "fuzzy-lyapunov": frozenset({"bounds:fuzzy_lyapunov", "region_of_attraction"}),
+    "fuzzy-lyapunov": frozenset({"bounds:fuzzy_lyapunov", "region_of_attraction", "input_bound"}),
 }
 
 

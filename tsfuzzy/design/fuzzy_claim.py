@@ -38,7 +38,20 @@ import numpy as np
 from ..certificates.families.fuzzy_lyapunov.region import level_extent, lyapunov_values, membership_rates
 from ..certificates.core.results import FuzzyLyapunov, result_of
 
-__all__ = ["FuzzyClaim", "fuzzy_claim", "judge_fuzzy"]
+__all__ = ["FuzzyClaim", "fuzzy_claim", "judge_fuzzy", "non_pdc", "non_pdc_law"]
+
+
+def non_pdc(cert: Any) -> bool:
+    """Is ``cert`` of the non-PDC law u = -F(h) X(h)^-1 x (``law="non-pdc"``)?"""
+    return cert.family == "fuzzy-lyapunov" and (cert.bounds or {}).get("fuzzy_lyapunov", {}).get("law") == "non-pdc"
+
+
+def non_pdc_law(cert: Any, ts: Any):
+    """The :class:`~tsfuzzy.NonPDC` controller a non-PDC certificate is of (its F_j and X_k)."""
+    from ..controllers.non_pdc import NonPDC
+
+    fl = cert.bounds["fuzzy_lyapunov"]
+    return NonPDC(ts, fl["F_j"], fl["X_k"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,9 +69,9 @@ class FuzzyClaim:
         (r,): the assumed bounds on |dh_k/dt|.
     level : float
         c: Omega_c = {V <= c}.
-    gains : ndarray or None
-        (rules or 1, m, n): the certificate's gains, for the rate along the TS
-        closed loop; None: the rate is judged by the mean rates alone.
+    gains : ndarray, NonPDCLaw or None
+        The law, for the rate along the TS closed loop: the certificate's PDC gains (rules or 1, m, n), or
+        its non-PDC law; None: the rate is judged by the mean rates alone.
     """
 
     ts: Any
@@ -89,10 +102,11 @@ def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
     if not isinstance(fl, FuzzyLyapunov):
         raise TypeError(f"fuzzy_claim needs a fuzzy-Lyapunov certificate with its result, got family {cert.family!r}")
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)
-    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level,
-                    None if K is None else (K[None] if K.ndim == 2 else K))
+    law = fl.control_law if fl.control_law is not None else None if K is None else (K[None] if K.ndim == 2 else K)
+    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level, law)
     phi = ", ".join(f"{p:.4g}" for p in fc.phi)
-    text = (f"V(x) = x^T (sum_k h_k(x) P_k) x nonincreasing along every run that starts in the ellipsoid "
+    V = "x^T (sum_k h_k(x) X_k)^-1 x" if fl.control_law is not None else "x^T (sum_k h_k(x) P_k) x"
+    text = (f"V(x) = {V} nonincreasing along every run that starts in the ellipsoid "
             f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's "
             + (f"rate bound |dh_k/dt| <= phi_k = ({phi}) along it (proved on Omega_c = {{V <= {fc.level:.4g}}})"
                if fl.proved_rate is not None else

@@ -27,6 +27,7 @@ from ..ts.discretize import discretize
 from ..ts.model import TSModel
 from .comparisons import quadratic_comparisons
 from .cost_design import cost_comparison, cost_weights
+from .fuzzy_claim import non_pdc, non_pdc_law
 from .measurement import observer_law
 from .registry import model_builder, plant_builder
 from .robustness import run_robustness
@@ -190,8 +191,9 @@ def _gains_and_certificate(spec: DesignSpec, ts: TSModel) -> tuple[Any, Certific
         design = synthesize(ts, g.relaxation, degree=g.degree, hinf=g.hinf, scale=g.scale)
         return design.gains, design.certificate
     if g.lyapunov == "fuzzy":  # V = x^T P(h) x where |dh_k/dt| <= phi_k (proved or sampled)
+        more: dict[str, Any] = {"law": "non-pdc", "input_bound": g.input_bound} if g.law == "non-pdc" else {}
         design = synthesize(ts, lyapunov="fuzzy", membership_rate=_rate(g.membership_rate, ts, spec, "gains"),
-                            scale=g.scale, **_fuzzy_form(g))
+                            scale=g.scale, **_fuzzy_form(g), **more)
         return design.gains, design.certificate
     if spec.measurement is not None:  # a TS observer and the PDC law on its estimate, certified on the joint loop
         missing = [s for s in spec.measurement.outputs if s not in ts.state_names]
@@ -229,6 +231,8 @@ def _fuzzy_form(table) -> dict:
         out["lyapunov_degree"] = table.lyapunov_degree
         if table.relaxation == "polya":
             out.update(relaxation="polya", degree=table.degree)
+    elif getattr(table, "law", "pdc") == "non-pdc" and table.relaxation == "polya":
+        out.update(relaxation="polya", degree=table.degree)
     return out
 
 
@@ -320,7 +324,8 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
     status = "conditionally certified" if cert.verified and cert.conditional else cert.status
     say(f"certificate: {status} ({timings['gains and certificate']:.1f} s)")
     comparisons = models.compare(spec, plant, ts) if models.compare is not None else {}
-    if cert.family == "fuzzy-lyapunov" and cert.bounds and cert.gains is not None:  # what the fuzzy V bought
+    if cert.family == "fuzzy-lyapunov" and cert.bounds and cert.gains is not None and not non_pdc(cert):
+        # what the fuzzy V bought (a non-PDC law's vertex gains are not a PDC law: nothing to compare)
         comparisons = {**comparisons, **quadratic_comparisons(spec, ts, cert.gains)}
     final = models.final(spec, plant, ts, cert, gains) if models.final is not None else None
     if final is not None:
@@ -335,7 +340,8 @@ def run_design(spec: DesignSpec, progress: Callable[[str], None] | None = None, 
                                                      setpoints=built.tracks_setpoints, executor=executor,
                                                      progress="validation" if bars else False, plant_at=plant_at)
     elif K is not None and np.all(np.isfinite(K)):
-        law = observer_law(cert, ts) if cert.family == "observer-based" else models.controller(ts, K, plant)
+        law = (observer_law(cert, ts) if cert.family == "observer-based" else
+               non_pdc_law(cert, ts) if non_pdc(cert) else models.controller(ts, K, plant))
         sim, sims, rows, summary = run_validation(spec, plant, ts, law, cert, final=final,
                                                   setpoints=built.tracks_setpoints, executor=executor,
                                                   progress="validation" if bars else False)

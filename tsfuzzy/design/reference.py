@@ -126,6 +126,9 @@ DESCRIPTIONS: dict[tuple[str, str], str] = {
                                   "\"fuzzy\"; relaxation = \"polya\" with degree = d for Pólya's test).",
     ("gains", "rate_term"): "How the fuzzy conditions take the rate term: \"vertices\" (exact), \"slack\" (the "
                             "published bound), \"auto\" (vertices up to 16 of them).",
+    ("gains", "law"): "\"pdc\" (the default) or \"non-pdc\": the law u = -F(h) X(h)^-1 x with V = x^T X(h)^-1 x "
+                      "(lyapunov = \"fuzzy\"; its synthesis is convex; input_bound = mu keeps every |u_s| <= mu on "
+                      "the certified set; relaxation = \"polya\" with degree = d for Pólya's test).",
     ("gains", "membership_rate"): "phi: the assumed bound |dh_k/dt| <= phi_k (a number, one per rule, or "
                                   "\"max\"), with lyapunov = \"fuzzy\".",
     ("reference", "rate"): "rho (m/s): the validation's setpoints ramp from 0 at this rate, at most "
@@ -189,6 +192,7 @@ _DEFAULTS = {("certificate", "relaxation"): "that of [gains]", ("certificate", "
 _EXTRA_CHOICES = {("gains", "relaxation"): tuple(RELAXATIONS), ("certificate", "relaxation"): tuple(RELAXATIONS),
                   ("gains", "lyapunov"): LYAPUNOV, ("certificate", "lyapunov"): LYAPUNOV,
                   ("gains", "rate_term"): RATE_TERMS, ("certificate", "rate_term"): RATE_TERMS,
+                  ("gains", "law"): ("pdc", "non-pdc"),
                   ("certificate", "compare"): ("pid", "rulewise-lqr")}
 
 

@@ -76,7 +76,7 @@ from .factory import parse_factory
 from .robustness import RobustnessSpec, check_robustness, parse_robustness
 from .measurement import MEASUREMENT_KEYS, MeasurementSpec, check_measurement, parse_measurement
 from .uncertainty import PARAMETER_NAMES, UNCERTAINTY_KEYS, UncertaintySpec, parse_uncertainty
-from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_fuzzy_form, parse_hinf, parse_lyapunov
+from .toolbox_keys import OBJECTIVES, check_toolbox_keys, parse_fuzzy_form, parse_hinf, parse_law, parse_lyapunov
 
 from .._validation import MAX_DEGREE  # the library-wide limit on Polya degrees
 
@@ -91,7 +91,7 @@ ALLOWED = {
               "velocity_bound", "dt"},
     "gains": {"method", "Q", "R", "relaxation", "degree", "decay_rate", "input_bound", "x0", "phi", "saturation",
               "gain_bound", "scale", "objective", "hinf", "lyapunov", "membership_rate", "sampling_period",
-              "lyapunov_degree", "rate_term"},
+              "lyapunov_degree", "rate_term", "law"},
     "reference": {"rate"},
     "certificate": {"relaxation", "degree", "decay_rate", "output", "compare", "lyapunov", "membership_rate",
                     "lyapunov_degree", "rate_term"},
@@ -231,6 +231,7 @@ class GainsSpec:
     sampling_period: float | None = None  # T: a held law on the continuous model, gaps <= T
     lyapunov_degree: int | None = None  # g: P(h) a polynomial of degree g (lyapunov = "fuzzy")
     rate_term: str = "auto"  # how the fuzzy conditions take the rate term: "auto", "vertices" or "slack"
+    law: str = "pdc"  # or "non-pdc": u = -F(h) X(h)^-1 x (lyapunov = "fuzzy", method = "synthesis")
 
 
 @dataclass(frozen=True)
@@ -346,7 +347,7 @@ def load_design(path) -> DesignSpec:
                       g.get("objective", str), parse_hinf(g), lyapunov, membership_rate,
                       g.get("sampling_period", float, None, positive=True))
     lyapunov_degree, rate_term = parse_fuzzy_form(g, gains.lyapunov)
-    gains = replace(gains, lyapunov_degree=lyapunov_degree, rate_term=rate_term)
+    gains = replace(gains, lyapunov_degree=lyapunov_degree, rate_term=rate_term, law=parse_law(g, gains.lyapunov))
     if gains.method != "synthesis" and (gains.Q is None or gains.R is None):
         raise g._err("Q", "and gains.R are required for "
                      + ("rule-wise LQR" if gains.method == "rulewise-lqr" else "a guaranteed-cost design"))

@@ -275,6 +275,19 @@ def parse_fuzzy_form(r: Any, lyapunov: str, default: tuple = (None, "auto")) -> 
     return degree, term
 
 
+def parse_law(g: Any, lyapunov: str) -> str:
+    """``[gains] law``: "pdc" (the default) or "non-pdc" (u = -F(h) X(h)^-1 x), with lyapunov = "fuzzy" only."""
+    from ..certificates.families.fuzzy_lyapunov.non_pdc import LAWS
+
+    law = g.get("law", str, "pdc")
+    if law not in LAWS:
+        raise g._err("law", f"must be one of {list(LAWS)}, got {law!r}")
+    if g.given("law") and lyapunov != "fuzzy":
+        raise g._err("law", "applies to lyapunov = 'fuzzy' only (the non-PDC law u = -F(h) X(h)^-1 x is certified "
+                            "by V = x^T X(h)^-1 x)")
+    return law
+
+
 def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
     """Refuse what a fuzzy-Lyapunov design would not use (see the module notes)."""
     gs, cs = spec.gains, spec.certificate
@@ -310,17 +323,22 @@ def _check_fuzzy(spec: Any, m: Any, g: Any, c: Any) -> None:
     r = g if fuzzy == "gains" else c
     relaxation = gs.relaxation if fuzzy == "gains" else cs.relaxation
     polynomial = (gs if fuzzy == "gains" else cs).lyapunov_degree is not None
-    if relaxation != "wtg1996" and not (polynomial and relaxation == "polya"):
+    if relaxation != "wtg1996" and not ((polynomial or gs.law == "non-pdc") and relaxation == "polya"):
         raise r._err("relaxation", f"= {relaxation!r} has no fuzzy-Lyapunov form here; the fuzzy LMIs are imposed "
                                    "by their cubic coefficients (use 'wtg1996', the default), or with "
                                    "lyapunov_degree by Pólya's test ('polya' with degree = d)")
     if polynomial and (gs if fuzzy == "gains" else cs).rate_term == "slack":
         raise r._err("rate_term", "= 'slack' has no polynomial form: lyapunov_degree checks the rate term at its "
                                   "vertices; leave rate_term at 'auto'")
+    if gs.law == "non-pdc" and polynomial:
+        raise g._err("lyapunov_degree", "does not apply with law = 'non-pdc' (X(h) is of degree 1; relaxation = "
+                                        "'polya' with degree = d raises the Pólya degree of its double sum)")
     if fuzzy == "gains":
         for key in _NOT_WITH_FUZZY:
-            if key == "degree" and polynomial and relaxation == "polya":
+            if key == "degree" and relaxation == "polya" and (polynomial or gs.law == "non-pdc"):
                 continue
+            if key == "input_bound" and gs.law == "non-pdc":
+                continue  # imposed by the non-PDC synthesis (|u_s| <= mu on the certified set)
             if g.given(key):
                 raise g._err(key, "does not apply with lyapunov = 'fuzzy': the fuzzy-Lyapunov LMIs are not "
                                   "combined with other requirements")

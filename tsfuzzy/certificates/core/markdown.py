@@ -22,6 +22,8 @@ __all__ = ["certificate_markdown", "certificate_html", "input_names_of", "record
 
 def _fuzzy_v(fl) -> str:
     """V(x) of a fuzzy-Lyapunov result, written out (linear in h, or a polynomial of its degree)."""
+    if fl.F_j is not None:
+        return "x^T (sum_k h_k X_k)^-1 x"
     if fl.exponents is None:
         return "x^T (sum_k h_k P_k) x"
     return f"x^T (sum_k h^alpha_k P_k) x (degree {int(fl.exponents[0].sum())} in h)"
@@ -192,11 +194,13 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
     own = result_of(cert)
     fuzzy = own if isinstance(own, FuzzyLyapunov) else None
     if fuzzy is not None:  # V = x^T (sum_k h_k P_k) x: the P_k are the Lyapunov matrices, P only bounds them
+        name = "X" if fuzzy.F_j is not None else "P"
         for k, Pk in enumerate(fuzzy.P_k):
-            what = (f"of rule {k + 1} (V(x) = x^T (sum_k h_k(x) P_k) x)" if fuzzy.exponents is None else
+            what = (f"of rule {k + 1} (V(x) = {_fuzzy_v(fuzzy)})" if fuzzy.exponents is None else
                     f"of the monomial h^{tuple(int(e) for e in fuzzy.exponents[k])} (V(x) = {_fuzzy_v(fuzzy)})")
-            L += [f"{h}# Lyapunov matrix P_{k + 1} {what}", "",
-                  rows_text, ""] + matrix_table(np.asarray(Pk, dtype=float), heads, heads, corner=f"P_{k + 1}") + [""]
+            L += [f"{h}# Lyapunov matrix {name}_{k + 1} {what}", "",
+                  rows_text, ""] + matrix_table(np.asarray(Pk, dtype=float), heads, heads,
+                                                corner=f"{name}_{k + 1}") + [""]
     if cert.P is not None:
         title = (f"{h}# Inner-ellipsoid matrix P_hi (P_hi >= every P_k, so V(x) <= x^T P_hi x; not a Lyapunov "
                  "function of this loop)") if fuzzy is not None else (f"{h}# Lyapunov matrix P (V(z) = z^T P z, z = (x, e = x - x_hat))" if cert.family == "observer-based" else f"{h}# Lyapunov matrix P (V(x) = x^T P x)")
@@ -212,7 +216,9 @@ def _matrices(cert: Any, h: str, units: Mapping[str, str] | None, inputs: Sequen
         cols = [f"{s} [{one}/" + (f"({u})" if "/" in u else u) + "]" if one and u else s for s, u in zip(names, su)]
         rows = [[f"{labels[j]}: {inputs[i] if i < len(inputs) else i + 1}", *K[j, i]]
                 for j in range(K.shape[0]) for i in range(K.shape[1])]
-        L += [f"{h}# Gains K_j (u = -K_j x)", ""] + table(["rule: input", *cols], rows) + [""]
+        title = ("Gains K_j = F_j X_j^-1: the non-PDC law u = -F(h) X(h)^-1 x at each rule (between the rules it "
+                 "is not their PDC blend)" if fuzzy is not None and fuzzy.F_j is not None else "Gains K_j (u = -K_j x)")
+        L += [f"{h}# {title}", ""] + table(["rule: input", *cols], rows) + [""]
     return L
 
 

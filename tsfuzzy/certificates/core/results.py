@@ -94,11 +94,20 @@ class FuzzyLyapunov:
     exponents: np.ndarray | None = None
     hull: np.ndarray | None = None
     proved_rate: np.ndarray | None = None
+    F_j: np.ndarray | None = None  # the non-PDC law's F_j (P_k then holds its X_k: V = x^T X(h)^-1 x)
+    X_hi: np.ndarray | None = None
 
     @classmethod
     def of(cls, bounds: dict) -> "FuzzyLyapunov":
         f = bounds["fuzzy_lyapunov"]
         polynomial = f.get("exponents") is not None
+        if f.get("law") == "non-pdc":
+            return cls(np.asarray(f["X_k"], dtype=float), np.asarray(f["membership_rate"], dtype=float),
+                       float(f["level"]), float(f["region_level"]), np.asarray(f["sampled_max_rate"], dtype=float),
+                       int(f["sample_points"]), None if f.get("phi_max") is None else float(f["phi_max"]),
+                       str(f["meaning"]), str(f["reference"]),
+                       proved_rate=np.asarray(f["rate_proof"]["bound"], dtype=float) if f.get("rate_proof") else None,
+                       F_j=np.asarray(f["F_j"], dtype=float), X_hi=np.asarray(f["X_hi"], dtype=float))
         return cls(np.asarray(f["P_k"], dtype=float), np.asarray(f["membership_rate"], dtype=float),
                    float(f["level"]), float(f["region_level"]), np.asarray(f["sampled_max_rate"], dtype=float),
                    int(f["sample_points"]), None if f.get("phi_max") is None else float(f["phi_max"]),
@@ -108,10 +117,25 @@ class FuzzyLyapunov:
                    np.asarray(f["rate_proof"]["bound"], dtype=float) if f.get("rate_proof") else None)
 
     @property
+    def control_law(self):
+        """The non-PDC law (:class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.laws.NonPDCLaw`), or None for PDC."""
+        if self.F_j is None:
+            return None
+        from ..families.fuzzy_lyapunov.laws import NonPDCLaw
+
+        F = self.F_j if self.F_j.shape[0] == self.P_k.shape[0] else np.repeat(self.F_j, self.P_k.shape[0], axis=0)
+        return NonPDCLaw(F, self.P_k)
+
+    @property
     def lyapunov_matrix(self):
-        """P(h) as a :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix`."""
+        """P(h) as a :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix` (for a non-PDC law,
+        X(h)^-1 as an :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.non_pdc.InverseFuzzyMatrix`)."""
         from ...lmi.simplex_polynomial import FuzzyMatrix
 
+        if self.X_hi is not None:
+            from ..families.fuzzy_lyapunov.non_pdc import InverseFuzzyMatrix
+
+            return InverseFuzzyMatrix(self.P_k, self.X_hi)
         if self.exponents is None:
             return FuzzyMatrix.linear(self.P_k)
         return FuzzyMatrix(self.P_k, self.exponents, self.hull)

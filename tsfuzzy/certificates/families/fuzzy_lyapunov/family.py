@@ -15,7 +15,7 @@ from .fuzzy_lyapunov import REFERENCE, certify_fuzzy, synthesize_fuzzy
 __all__ = ["FAMILY"]
 
 _OPTIONS = ("membership_rate", "solver", "tolerance", "scale", "lyapunov_degree", "relaxation", "degree",
-            "rate_term", "law")
+            "rate_term", "law", "input_bound")
 
 
 def _options(req: Request) -> dict:

@@ -36,7 +36,7 @@ import numpy as np
 from ....exceptions import TsfuzzyError
 from ....lmi import simplex_polynomial as sp
 from ...core.certificate import Certificate
-from ...core.file_data import CLAIM_SLACK, RecheckRow, Uncovered, agreement_row, bad, extent_rows, matrix, scaling_of
+from ...core.file_data import BOUND_SLACK, CLAIM_SLACK, RecheckRow, Uncovered, agreement_row, bad, extent_rows, matrix, scaling_of
 from ...core.verify import definiteness_margin, rounding_error
 from .lmis import FuzzySolution, rate_vertices, recheck_fuzzy
 from .non_pdc import InverseFuzzyMatrix, NonPDCSolution, recheck_non_pdc, upper_margin
@@ -106,14 +106,24 @@ def _non_pdc(cert: Certificate, data, rec: dict, phi, prob: dict, d) -> tuple[No
     F = np.asarray(rec["F_j"], dtype=float)
     F = matrix(f"{_KEY}/F_j", rec["F_j"], (F.shape[0] if F.ndim == 3 and F.shape[0] in (1, r) else r, m, n))
     X_hi = matrix(f"{_KEY}/X_hi", rec["X_hi"], (n, n))
+    mu = None if cert.input_bound is None else float(cert.input_bound["requested"])
+    if mu is not None and not (np.isfinite(mu) and mu > 0):
+        raise bad("input_bound/requested", f"{mu!r} must be a number > 0")
     try:
-        sol = NonPDCSolution(X, F, phi, None, int(rec["polya_degree"]), (X_hi + X_hi.T) / 2)
+        sol = NonPDCSolution(X, F, phi, None, int(rec["polya_degree"]), (X_hi + X_hi.T) / 2, mu)
         gains = sol.K
     except np.linalg.LinAlgError:
         raise bad(f"{_KEY}/X_k", "holds a singular X_k") from None
     _, _, lmis = recheck_non_pdc(prob, sol, cert.tolerance, d)
     same = data.K.shape == gains.shape and bool(np.allclose(data.K, gains, rtol=1e-9, atol=0.0))
     rows = [RecheckRow.check("the stated gains are the law at the rules, F_j X_j^-1", same)]
+    if mu is not None and cert.input_bound is not None:  # (2) holds on V <= 1: the level must be within it
+        c = float(rec["level"])
+        reach = sol.input_reach(c)
+        rows += [RecheckRow(f"the input bound's level c = {c:.6g} <= 1 (where (2) bounds |u|)", 1.0 - c, 0.0),
+                 RecheckRow(f"input bound max |u_s| <= {mu:g} on Omega_c", 1.0 - reach / (mu * (1 + BOUND_SLACK)),
+                            0.0),
+                 agreement_row("input bound: achieved max |u_s| on Omega_c", cert.input_bound["achieved"], reach)]
     return sol, rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
 
 
@@ -127,6 +137,9 @@ def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[tuple, list]:
     if rec.get("law") == "non-pdc":
         law, rows = _non_pdc(cert, data, rec, phi, prob, d)
         return (law.P, law.law), rows
+    if cert.input_bound is not None:
+        raise bad("input_bound", "a PDC fuzzy Lyapunov certificate states no input bound (only law='non-pdc' "
+                                 "imposes one)")
     if "exponents" in rec:
         poly, rows = _polynomial(rec, r, n, prob["pairs"], prob["max_active"], data.K, phi)
         if poly.M is not None and poly.N is not None:
@@ -160,6 +173,8 @@ def _level_rows(cert: Certificate, data, rec: dict, fm) -> tuple[float, list]:
         raise bad(f"{_KEY}/level", f"{c!r} must be a number > 0")
     if isinstance(fm, InverseFuzzyMatrix):  # Omega_c reaches |x_s| <= sqrt(c max_k (X_k)_ss)
         largest = reach_level(fm.reach(), region, cert.state_names)
+        if cert.input_bound is not None:  # and the input bound (2) holds on V <= 1
+            largest = min(largest, 1.0)
         upper = RecheckRow("[[P_hi, I], [I, X_k]] > 0", upper_margin(data.P, fm.X), 0.0)
     else:
         largest = box_level(fm.hull, region, cert.state_names)

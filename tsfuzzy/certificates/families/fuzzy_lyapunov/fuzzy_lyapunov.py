@@ -154,7 +154,7 @@ def _region_claims(ts, sol) -> dict:
     from .rate_proof import proved_level
     from .region import inner_matrix, lyapunov_value_at, rate_level, region_level
 
-    c_region = region_level(ts, sol.P)
+    c_region = min(region_level(ts, sol.P), getattr(sol, "level_cap", np.inf))  # an input bound holds on V <= 1
     P_hi, hi_margin = inner_matrix(sol.P)
     structured = getattr(ts, "premise_form", None) is not None
     law = getattr(sol, "law", sol.K)  # the non-PDC law, or the PDC gains
@@ -324,11 +324,19 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
         fl["rate_proof"] = {"status": "proved", "bound": np.asarray(rg["proof"].bound).tolist(),
                             "boxes": int(rg["proof"].boxes), "method": "interval arithmetic and bisection over "
                             "boxes covering Omega_c (rate_proof.py)"}
+    bound = None
+    mu = getattr(sol, "input_bound", None)
+    if mu is not None:  # every input |u_s| <= mu on Omega_c (c <= 1): the actuator never saturates there
+        bound = {"requested": float(mu), "achieved": sol.input_reach(c)}
+        notes.append(f"every input stays within |u| <= {mu:g} on Omega_c (the largest the law reaches there is "
+                     f"{bound['achieved']:.4g}; [[mu^2, F_sj], [F_sj^T, X_j]] >= 0, numpy-checked, on V <= 1, "
+                     f"and c = {c:.4g} <= 1): an actuator clipping at {mu:g} never clips in the certified set")
     cert = Certificate(verified=True, status="certified" if proved else CONDITIONAL, reasons=tuple(notes),
                        solver_status=res["solver_status"],
                        solver_group=res["group"], solve_seconds=res["seconds"], margin=sol.t,
                        verified_margin=res["found"]["worst"], P=P_hi, gains=sol.K, decay_rate=None,
                        region_of_attraction=roa, bounds={"fuzzy_lyapunov": fl}, evidence=_evidence(ts, prob),
+                       input_bound=bound,
                        conditions=tuple(res["found"]["rows"]) + ((_upper_label(sol), rg["hi_margin"]),), **base)
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
@@ -403,9 +411,22 @@ def _law(law: str, synthesis: bool, form, rate_term: str, relaxation, degree) ->
     return check_integer("degree", degree, minimum=0, maximum=30) if rel == "polya" else 0
 
 
+def _input_bound(input_bound, polya: int | None) -> float | None:
+    """mu of ``input_bound`` (every input |u_s| <= mu on the certified set), imposed by the non-PDC synthesis only."""
+    from ...._validation import check_real
+    from ....exceptions import ParameterError
+
+    if input_bound is None:
+        return None
+    if polya is None:
+        raise ParameterError(f"input_bound={input_bound!r} with lyapunov='fuzzy' is imposed by the non-PDC synthesis "
+                             "(law='non-pdc'); the PDC fuzzy Lyapunov conditions have no input-bound form")
+    return check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
+
+
 def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                       scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                      degree: int = 1, rate_term: str = "auto", law: str = "pdc"):
+                      degree: int = 1, rate_term: str = "auto", law: str = "pdc", input_bound: float | None = None):
     """Certify given gains (``gains``) or synthesize them (``gains=None``): (Certificate, gains or the
     :class:`.non_pdc.NonPDCSolution` of a non-PDC law, or None)."""
     from ...core.arguments import check_arguments
@@ -415,6 +436,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     ts = check_fuzzy_model(ts)
     phi = check_membership_rate(ts, membership_rate)
     polya = _law(law, synthesis, lyapunov_degree, rate_term, relaxation, degree)
+    mu = _input_bound(input_bound, polya)
     form = None if polya is not None else _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
     term = "vertices" if polya is not None else _rate_term(ts, rate_term, phi, form)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
@@ -434,7 +456,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     prob = dict(_problem(ts, K, setup, args), rate_term=term, region_widths=_region_widths(ts))
     if polya is not None:
         def search_at(p, rates, tol):
-            return search_non_pdc(p, rates, tol, polya)
+            return search_non_pdc(p, rates, tol, polya, mu)
     elif form is None:
         search_at = search
     elif synthesis:
@@ -479,7 +501,8 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
 
 def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                   scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
-                  degree: int = 1, rate_term: str = "auto", law: str = "pdc") -> Certificate:
+                  degree: int = 1, rate_term: str = "auto", law: str = "pdc",
+                  input_bound: float | None = None) -> Certificate:
     """A fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x of the PDC loop with these gains.
 
     Parameters
@@ -512,6 +535,10 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     law : {"pdc", "non-pdc"}
         "pdc" here (gains given are PDC gains); "non-pdc" for
         :func:`synthesize_fuzzy` only (:mod:`.non_pdc`).
+    input_bound : float, optional
+        mu: with ``law="non-pdc"`` (synthesis), every input |u_s| <= mu on the
+        certified set, imposed by LMI (2) of :mod:`.non_pdc` (the level is
+        then at most 1); refused otherwise.
 
     Returns
     -------
@@ -541,13 +568,14 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
     """
     cert, _ = fuzzy_certificate(ts, gains, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree, rate_term=rate_term, law=law)
+                                degree=degree, rate_term=rate_term, law=law,
+                                input_bound=input_bound)
     return cert
 
 
 def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9, scale: bool = True,
                      lyapunov_degree: int | None = None, relaxation: str = "wtg1996", degree: int = 1,
-                     rate_term: str = "auto", law: str = "pdc"):
+                     rate_term: str = "auto", law: str = "pdc", input_bound: float | None = None):
     """PDC gains with a fuzzy Lyapunov certificate (variables Pt_k, Rt, Y, Z_j; K_j = Z_j Y^-1).
 
     Parameters are those of :func:`certify_fuzzy` (without ``gains``);
@@ -567,7 +595,8 @@ def synthesize_fuzzy(ts, *, membership_rate, solver: str = "CLARABEL", tolerance
 
     cert, K = fuzzy_certificate(ts, None, membership_rate=membership_rate, solver=solver, tolerance=tolerance,
                                 scale=scale, lyapunov_degree=lyapunov_degree, relaxation=relaxation,
-                                degree=degree, rate_term=rate_term, law=law)
+                                degree=degree, rate_term=rate_term, law=law,
+                                input_bound=input_bound)
     if isinstance(K, NonPDCSolution):
         return Design(gains=None, certificate=cert, ts=ts,
                       law=NonPDC(ts, K.F, K.X) if cert.verified else None)

@@ -22,6 +22,17 @@ are dropped. This is the continuous-time non-PDC design with the membership
 rates bounded on a region (Guerra, Bernal, Guelton & Labiod 2012); the law
 is the continuous-time counterpart of Guerra & Vermeiren 2004.
 
+**Input bound** (``input_bound=mu``): on Omega_c with c <= 1, every input
+|u_s| <= sqrt(c F_s(h) X(h)^-1 F_s(h)^T) <= mu (Cauchy-Schwarz in the X(h)
+inner product) when
+
+    [[mu^2, F_sj], [F_sj^T, X_j]] >= 0   for every input s and rule j,          (2)
+
+linear in (F_j, X_j), and then for every h by the joint convexity of
+F X^-1 F^T (Boyd & Vandenberghe 2004, sec. 3.1.7); the level is capped at 1,
+so the actuator never saturates in the certified set (the input-constraint
+LMI of Tanaka & Wang 2001, ch. 3, for this law).
+
 The solve is in scaled coordinates x = D x~, u = S u~ (X~ = D^-1 X D^-1,
 F~ = S^-1 F D^-1), the region's half-widths first. Every solved point is
 re-checked in numpy in the user's coordinates: the coefficients of (1)
@@ -57,7 +68,7 @@ from .laws import NonPDCLaw
 from .lmis import rate_vertices
 from .polynomial import MAX_CONDITIONS, rate_polynomial
 
-__all__ = ["NonPDCSolution", "InverseFuzzyMatrix", "upper_margin", "non_pdc_conditions", "recheck_non_pdc", "search_non_pdc",
+__all__ = ["NonPDCSolution", "InverseFuzzyMatrix", "upper_margin", "input_blocks", "non_pdc_conditions", "recheck_non_pdc", "search_non_pdc",
            "REFERENCE", "LAWS"]
 
 #: the laws a fuzzy Lyapunov synthesis designs
@@ -130,6 +141,18 @@ class NonPDCSolution:
     t: float | None
     polya: int
     X_hi: np.ndarray  # >= every X_k (checked in :func:`recheck_non_pdc`): its ellipsoid covers Omega_c
+    input_bound: float | None = None  # mu of (2), imposed on {V <= 1}; None: no input bound
+
+    @property
+    def level_cap(self) -> float:
+        """The largest level the input bound holds on (1), or inf without one."""
+        return np.inf if self.input_bound is None else 1.0
+
+    def input_reach(self, level: float) -> float:
+        """max_s sqrt(level max_j F_sj X_j^-1 F_sj^T): the largest |u_s| the law reaches bound on {V <= level}."""
+        worst = max(float(np.max(np.einsum("sn,sn->s", Fk, np.linalg.solve(Xk, Fk.T).T)))
+                    for Fk, Xk in zip(self.law.F, self.X))
+        return float(np.sqrt(max(level, 0.0) * max(worst, 0.0)))
 
     @property
     def P(self) -> InverseFuzzyMatrix:
@@ -192,13 +215,32 @@ def recheck_non_pdc(prob: dict, sol: NonPDCSolution, tolerance: float, state_sca
     extra += [(f"X_hi - X_{k + 1} > 0", definiteness_margin(sol.X_hi - Xk, d, rounding_error(np.abs(sol.X_hi) +
                                                                                           np.abs(Xk))))
               for k, Xk in enumerate(sol.X)]
+    if sol.input_bound is not None:
+        extra += [(label, definiteness_margin(M, None, rounding_error(np.abs(M))))
+                  for label, M in input_blocks(sol.law.F, sol.X, sol.input_bound)]
     worst = min([worst] + [m for _, m in extra])
     ok = bool(ok and all(m >= tolerance for _, m in extra) and np.all(sol.phi > 0))
     return ok, float(worst), extra + list(rows)
 
 
-def _lmis(A, B, v: dict, r: int, nz: int, n: int, vertices, polya: int, pairs, max_active: int) -> list:
-    """The PSD blocks on the direct backend's batched values: -(1) - t I, X_k in [t I, I], |F~_j| bounded."""
+def input_blocks(F, X, bound) -> list:
+    """[(label, [[mu_s^2, F_sj], [F_sj^T, X_j]])] of (2), every input s and rule j (``bound`` mu, or one mu_s
+    per input in scaled coordinates; F one per rule or one in all)."""
+    mus = np.broadcast_to(np.asarray(bound, dtype=float), (F[0].shape[-2],))
+    out = []
+    for j, Xj in enumerate(X):
+        Fj = F[j if len(F) > 1 else 0]
+        for s, mu in enumerate(mus):
+            row = Fj[..., s:s + 1, :]
+            out.append((f"|u_{s + 1}| <= mu on V <= 1 at rule {j + 1}: [[mu^2, F_sj], [F_sj^T, X_j]] > 0",
+                        bmat_any([[mu ** 2 * np.eye(1), row], [transpose(row), Xj]])))
+    return out
+
+
+def _lmis(A, B, v: dict, r: int, nz: int, n: int, vertices, polya: int, pairs, max_active: int,
+          bound=None) -> list:
+    """The PSD blocks on the direct backend's batched values: -(1) - t I, X_k in [t I, I], |F~_j| bounded, and
+    (2) for the scaled bounds ``bound`` (one per input) when given."""
     t = v["t"]
     X = [v[f"X{k}"] for k in range(r)]
     F = [v[f"F{j}"] for j in range(nz)]
@@ -208,17 +250,19 @@ def _lmis(A, B, v: dict, r: int, nz: int, n: int, vertices, polya: int, pairs, m
     out += [sym(Xk) - t * I_n for _, Xk in pos] + [I_n - sym(Xk) for _, Xk in pos]
     for Fj in F:
         out.append(bmat_any([[VAR_MAX * np.eye(Fj.shape[-2]), Fj], [transpose(Fj), VAR_MAX * np.eye(Fj.shape[-1])]]))
+    if bound is not None:
+        out += [sym(M) for _, M in input_blocks(F, X, bound)]
     out.append(1.0 - t)
     return out
 
 
-def _solution(values: dict, sc, r: int, nz: int, phi, polya: int) -> NonPDCSolution:
+def _solution(values: dict, sc, r: int, nz: int, phi, polya: int, bound=None) -> NonPDCSolution:
     """The solved point in the user's coordinates: X = D X~ D, F = S F~ D."""
     d, s = sc.state, sc.input
     X = np.array([sym(np.asarray(values[f"X{k}"], dtype=float)) * d[:, None] * d[None, :] for k in range(r)])
     F = np.array([np.asarray(values[f"F{j}"], dtype=float) * s[:, None] * d[None, :] for j in range(nz)])
     t = float(np.asarray(values["t"], dtype=float).reshape(-1)[0])
-    return NonPDCSolution(X, F, np.asarray(phi, dtype=float), t, polya, upper_matrix(X))
+    return NonPDCSolution(X, F, np.asarray(phi, dtype=float), t, polya, upper_matrix(X), bound)
 
 
 def upper_matrix(X: np.ndarray) -> np.ndarray:
@@ -229,8 +273,9 @@ def upper_matrix(X: np.ndarray) -> np.ndarray:
     return inner_matrix(np.asarray(X, dtype=float))[0]
 
 
-def search_non_pdc(prob: dict, phi: np.ndarray, tolerance: float, polya: int) -> dict:
-    """The first re-checked non-PDC synthesis for the rates ``phi``, per scaling (:func:`.polynomial_synthesis`'s)."""
+def search_non_pdc(prob: dict, phi: np.ndarray, tolerance: float, polya: int, input_bound: float | None = None) -> dict:
+    """The first re-checked non-PDC synthesis for the rates ``phi``, per scaling (:func:`.polynomial_synthesis`'s);
+    ``input_bound`` mu imposes (2)."""
     from ....lmi.direct import solve_direct
     from .polynomial_synthesis import synthesis_scalings
 
@@ -250,13 +295,15 @@ def search_non_pdc(prob: dict, phi: np.ndarray, tolerance: float, polya: int) ->
         A_s, B_s, _ = scaled_rules(dict(prob, K=None), sc)
         A, B = list(A_s), list(B_s)
 
+        scaled = None if input_bound is None else input_bound / sc.input  # |u~_s| <= mu / s_s
+
         def psd(v):
-            return _lmis(A, B, v, r, nz, n, vertices, polya, prob["pairs"], prob["max_active"])
+            return _lmis(A, B, v, r, nz, n, vertices, polya, prob["pairs"], prob["max_active"], scaled)
 
         values, outcome = solve_direct(specs, psd, lambda v: -v["t"].reshape(-1))
         ok = outcome.group in ("solution", "inaccurate")
         t = float(np.asarray(values["t"], dtype=float).reshape(-1)[0]) if ok else None
-        if take_point(out, outcome, t, lambda: _solution(values, sc, r, nz, phi, polya),
+        if take_point(out, outcome, t, lambda: _solution(values, sc, r, nz, phi, polya, input_bound),
                       lambda sol: recheck_non_pdc(prob, sol, tolerance, sc.state), sc):
             return out
     out["why"] = why_not(out, tolerance, (
