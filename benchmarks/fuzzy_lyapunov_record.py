@@ -6,7 +6,11 @@ the number of LMIs of one solve, and the wall time of the certified call with ph
 its solver time. The published values quoted in the issue (Lee & Kim 2014: 14.49; Tognetti, Oliveira &
 Peres 2011: 15.37) are printed beside. Then the synthesis of PDC gains on the actuated pair (the pair
 driving an unstable third state; no quadratic synthesis exists): phi_max per form, with the wall time of
-the whole "max" search.
+the whole "max" search. Last, rate bounds per premise on a four-rule product model (the pair as the two
+ends of premise 1, w1 = (1 + sin x1) / 2, and a second premise w2 = (1 + sin x2) / 2 adding
+D2 = [[0, 0.5], [-1, 0]]): the largest phi of the analysis LMIs (bisection to 1 %, the level set and the
+rate proof not run) per premise, against per rule, whose bound covers premise rates phi / 2 only
+(|dh_j/dt| <= 2 phi for two premises).
 
     python benchmarks/fuzzy_lyapunov_record.py
 """
@@ -78,6 +82,55 @@ def main() -> None:
         cert = design.certificate
         phi = cert.bounds["fuzzy_lyapunov"]["phi_max"] if cert.verified else float("nan")
         print(f"{label:82s} {phi:8.3f} {'':5s} {seconds:7.1f} {cert.solve_seconds:8.2f} {cert.status}")
+
+    print()
+    premise_rates()
+
+
+def _product_model():
+    from tsfuzzy.models.literature import THW2003_A1, THW2003_A2
+
+    A1, A2 = np.array(THW2003_A1, dtype=float), np.array(THW2003_A2, dtype=float)
+    lpv = tsf.QuasiLPV((A1 + A2) / 2, np.zeros((2, 1)), ((A1 - A2) / 2, np.array([[0.0, 0.5], [-1.0, 0.0]])),
+                       (np.zeros((2, 1)),) * 2, (tsf.SchedulingVariable("s1", "sin(x1)", ("x1",)),
+                                                 tsf.SchedulingVariable("s2", "sin(x2)", ("x2",))),
+                       ("x1", "x2"), ("u",))
+    return tsf.sector_model(lpv, {"x1": (-np.pi / 2, np.pi / 2), "x2": (-np.pi / 2, np.pi / 2)})
+
+
+def premise_rates() -> None:
+    from tsfuzzy.certificates.core.arguments import check_arguments
+    from tsfuzzy.certificates.core.common import setup_for
+    from tsfuzzy.certificates.families.fuzzy_lyapunov import fuzzy_lyapunov as fz
+    from tsfuzzy.certificates.families.fuzzy_lyapunov.polynomial import PolynomialForm, search_polynomial
+
+    ts = _product_model()
+    K = np.zeros((1, 1, 2))
+    setup = setup_for(ts, K, "wtg1996", 1)
+    args = check_arguments(ts, synthesis=False, solver="CLARABEL", tolerance=1e-9, scale=True)
+    bits = np.array(ts.premise_form.vertices)
+
+    def holds(phi: float, per_premise: bool, form) -> bool:
+        prob = dict(fz._problem(ts, K, setup, args), premise_bits=bits if per_premise else None)
+        rates = np.full(bits.shape[1] if per_premise else ts.n_rules, phi)
+        return search_polynomial(prob, rates, 1e-9, form)["found"] is not None
+
+    def largest(per_premise: bool, form) -> float:
+        lo, hi = 1e-3, 1e3
+        if not holds(lo, per_premise, form):
+            return 0.0
+        while hi / lo > 1.01:
+            mid = float(np.sqrt(lo * hi))
+            lo, hi = (mid, hi) if holds(mid, per_premise, form) else (lo, mid)
+        return lo
+
+    print("rate bounds per premise on the four-rule product model: the largest phi of the LMIs")
+    print(f"{'P(h)':24s} {'per rule':>9s} {'covers premise':>15s} {'per premise':>12s} {'s':>6s}")
+    for g, d in ((1, 0), (2, 2), (3, 3)):
+        t0 = time.perf_counter()
+        rule, premise = largest(False, PolynomialForm(g, d)), largest(True, PolynomialForm(g, d))
+        print(f"{f'degree {g}, Polya {d}':24s} {rule:9.3f} {rule / 2:15.3f} {premise:12.3f} "
+              f"{time.perf_counter() - t0:6.1f}")
 
 
 if __name__ == "__main__":

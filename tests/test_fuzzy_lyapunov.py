@@ -332,7 +332,7 @@ def test_synthesis_max_rate():
 @pytest.mark.parametrize("phi, words", [(0.0, "> 0"), (-1.0, "> 0"), (float("nan"), "finite"),
                                         ([0.1, 0.2, 0.3], "2 rules"), (True, "boolean"), ("fast", "max"),
                                         (None, "needs membership_rate"), ([True, True], "numeric"),
-                                        ({"phi": 1}, "numeric")])
+                                        ({"phi": 1}, "premise structure")])
 def test_bad_membership_rate_is_refused(phi, words):
     with pytest.raises(ParameterError, match=words):
         tsf.certify(thw_model(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=phi)

@@ -43,7 +43,7 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
             gain_bound: float | None = None, shape: ArrayLike | None = None, explain: bool = True,
             hinf: tuple | None = None, cost: tuple | None = None, objective: str | None = None,
             x0: ArrayLike | None = None, lyapunov: str = "quadratic",
-            membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
+            membership_rate: float | ArrayLike | str | dict | None = None, lyapunov_degree: int | None = None,
             rate_term: str = "auto",
             norm_bounded: tuple | None = None, sampling_period: float | None = None,
             measured: ArrayLike | None = None, observer_gains: ArrayLike | None = None,
@@ -111,7 +111,9 @@ def certify(ts: TSModel, gains: ArrayLike, relaxation: str = "wtg1996", *, degre
         solves). The verdict never changes. False skips it.
     lyapunov, membership_rate, lyapunov_degree, rate_term, law : optional
         ``lyapunov="fuzzy"`` with ``membership_rate=phi`` (a number, one per
-        rule, or "max"): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
+        rule, "max", or a dict {premise: phi_k} bounding each premise weight's
+        rate on a model with product memberships,
+        :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.premise_rates`): a fuzzy Lyapunov certificate V = x^T (sum_k h_k P_k) x
         assuming |dh_k/dt| <= phi_k on its level set (proved by interval arithmetic when the model records its
         memberships' structure, ``ts.premise_form``; sampled otherwise, and then "conditionally certified":
         :mod:`tsfuzzy.certificates.families.fuzzy_lyapunov.fuzzy_lyapunov`). Default "quadratic".
@@ -184,7 +186,7 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
                backend: str = "auto", saturation: ArrayLike | None = None, gain_bound: float | None = None,
                shape: ArrayLike | None = None, explain: bool = True, hinf: tuple | None = None,
                cost: tuple | None = None, objective: str | None = None, lyapunov: str = "quadratic",
-               membership_rate: float | ArrayLike | str | None = None, lyapunov_degree: int | None = None,
+               membership_rate: float | ArrayLike | str | dict | None = None, lyapunov_degree: int | None = None,
                rate_term: str = "auto",
                norm_bounded: tuple | None = None, sampling_period: float | None = None,
                measured: ArrayLike | None = None, premises: str | None = None,
@@ -276,9 +278,10 @@ def synthesize(ts: TSModel, relaxation: str = "wtg1996", *, degree: int = 1, dec
         With ``measured``: as :func:`certify`.
     observer_gains : None
         Refused: ``synthesize`` designs them.
-    membership_rate : float, array_like or "max", optional
+    membership_rate : float, array_like, dict or "max", optional
         phi: the assumed bound |dh_k/dt| <= phi_k of a fuzzy Lyapunov
-        certificate (a number, one per rule, or "max").
+        certificate (a number, one per rule, or "max"), or {premise: phi_k}
+        for each premise weight of product memberships (as :func:`certify`).
     rate_term : {"auto", "vertices", "slack"}
         As :func:`certify` (with ``lyapunov="fuzzy"``).
     lyapunov_degree : int, optional

@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from ..certificates.families.fuzzy_lyapunov.laws import NonPDCLaw
+from ..certificates.families.fuzzy_lyapunov.non_pdc import InverseFuzzyMatrix
 from ..certificates.families.fuzzy_lyapunov.region import level_extent, lyapunov_values, membership_rates
 from ..certificates.core.results import FuzzyLyapunov, result_of
 
@@ -79,6 +81,12 @@ class FuzzyClaim:
     phi: np.ndarray
     level: float
     gains: np.ndarray | None = None
+    of: Any = None  # the functions whose rates phi bounds: the memberships (None), or the premise weights
+
+    @property
+    def rated(self):
+        """x -> the quantities phi bounds the rates of (the memberships, or the premise weights)."""
+        return self.ts.memberships if self.of is None else self.of
 
     def V(self, e: np.ndarray) -> np.ndarray:
         """V(e) along a run, e of shape (T, n)."""
@@ -93,7 +101,7 @@ class FuzzyClaim:
         if self.gains is None:
             return None
         e = np.asarray(e, dtype=float)
-        return membership_rates(self.ts, self.gains, e, level_extent(self.P_k, self.level))[0]
+        return membership_rates(self.ts, self.gains, e, level_extent(self.P_k, self.level), of=self.of)[0]
 
 
 def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
@@ -102,16 +110,25 @@ def fuzzy_claim(ts: Any, cert: Any) -> tuple[FuzzyClaim, str]:
     if not isinstance(fl, FuzzyLyapunov):
         raise TypeError(f"fuzzy_claim needs a fuzzy-Lyapunov certificate with its result, got family {cert.family!r}")
     K = None if cert.gains is None else np.asarray(cert.gains, dtype=float)
-    law = fl.control_law if fl.control_law is not None else None if K is None else (K[None] if K.ndim == 2 else K)
-    fc = FuzzyClaim(ts, fl.lyapunov_matrix, fl.membership_rate, fl.level, law)
+    if fl.F_j is not None and fl.X_hi is not None:  # the non-PDC law and V = x^T X(h)^-1 x
+        F = fl.F_j if fl.F_j.shape[0] == fl.P_k.shape[0] else np.repeat(fl.F_j, fl.P_k.shape[0], axis=0)
+        law: Any = NonPDCLaw(F, fl.P_k)
+        V_of: Any = InverseFuzzyMatrix(fl.P_k, fl.X_hi)
+    else:
+        law = None if K is None else (K[None] if K.ndim == 2 else K)
+        V_of = fl.lyapunov_matrix
+    per_premise = (cert.bounds or {}).get("fuzzy_lyapunov", {}).get("rate_of") == "premises"
+    fc = FuzzyClaim(ts, V_of, fl.membership_rate, fl.level, law, ts.premise_form.weights if per_premise else None)
     phi = ", ".join(f"{p:.4g}" for p in fc.phi)
-    V = "x^T (sum_k h_k(x) X_k)^-1 x" if fl.control_law is not None else "x^T (sum_k h_k(x) P_k) x"
+    V = "x^T (sum_k h_k(x) X_k)^-1 x" if fl.F_j is not None else "x^T (sum_k h_k(x) P_k) x"
     text = (f"V(x) = {V} nonincreasing along every run that starts in the ellipsoid "
             f"x^T P x <= {fc.level:.4g} (the region of attraction reported), and the certificate's "
             + (f"rate bound |dh_k/dt| <= phi_k = ({phi}) along it (proved on Omega_c = {{V <= {fc.level:.4g}}})"
                if fl.proved_rate is not None else
                f"assumption |dh_k/dt| <= phi_k = ({phi}) along it (conditional: the certificate sampled it on "
                f"Omega_c = {{V <= {fc.level:.4g}}}, it did not prove it)"))
+    if per_premise:
+        text = text.replace("|dh_k/dt|", "|dw_k/dt| (each premise's weight)")
     return fc, text
 
 
@@ -120,7 +137,7 @@ def _worst_rate(fc: FuzzyClaim, t: np.ndarray, e: np.ndarray) -> tuple[float, st
     found = []
     if len(t) > 1:
         dt = np.diff(np.asarray(t, dtype=float))
-        mean = np.abs(np.diff(fc.ts.memberships(e), axis=0)) / np.maximum(dt, 1e-300)[:, None]
+        mean = np.abs(np.diff(fc.rated(e), axis=0)) / np.maximum(dt, 1e-300)[:, None]
         found.append((mean, "mean rate over the output interval from", t[:-1]))
     point = fc.rates_at(e)
     if point is not None:

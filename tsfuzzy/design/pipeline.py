@@ -238,6 +238,8 @@ def _fuzzy_form(table) -> dict:
 
 def _rate(phi: Any, ts: TSModel, spec: DesignSpec, table: str) -> Any:
     """A design file's membership_rate as certify takes it: a number, "max", or one number per rule."""
+    if isinstance(phi, tuple) and phi and isinstance(phi[0], tuple):  # one bound per premise
+        return dict(phi)
     if isinstance(phi, tuple):
         if len(phi) != ts.n_rules:
             raise DesignFileError(f"{spec.path}: {table}.membership_rate = {list(phi)} needs one number per rule: "

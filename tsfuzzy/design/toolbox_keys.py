@@ -237,8 +237,9 @@ def _check_cost(spec: Any, g: Any, c: Any) -> None:
 def parse_lyapunov(r: Any, default: tuple = ("quadratic", None)) -> tuple:
     """``(lyapunov, membership_rate)`` of a ``[gains]`` or ``[certificate]`` reader.
 
-    ``membership_rate`` is a number > 0, a list of them (one per rule) or
-    ``"max"``; it is required with ``lyapunov = "fuzzy"`` and refused without it.
+    ``membership_rate`` is a number > 0, a list of them (one per rule), a table of them (one per premise:
+    ``{s1 = 2.0, s2 = 3.0}``, kept as a tuple of pairs) or ``"max"``; it is required with
+    ``lyapunov = "fuzzy"`` and refused without it.
     """
     lyap = r.get("lyapunov", str, default[0])
     if lyap not in LYAPUNOV:
@@ -253,6 +254,12 @@ def parse_lyapunov(r: Any, default: tuple = ("quadratic", None)) -> tuple:
     v = r.data["membership_rate"]
     if v == "max":
         return lyap, v
+    if isinstance(v, dict):  # one bound per premise of the model's product memberships (premise_rates.py)
+        if not v or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not 0 < x < float("inf")
+                        for x in v.values()):
+            raise r._err("membership_rate", f"as a table bounds each premise's rate: every value a number > 0, got "
+                                            f"{v!r}")
+        return lyap, tuple((str(k), float(x)) for k, x in v.items())
     items = v if isinstance(v, list) else [v]
     if not items or any(isinstance(x, bool) or not isinstance(x, (int, float)) or not 0 < x < float("inf")
                         for x in items):

@@ -42,7 +42,9 @@ _RATE_PROOF = {"rate_proof": _strict({"status": {"enum": ["proved"]}, "bound": _
                "premises": _strict({"names": _NAMES, "expressions": {"type": "array", "items": {"type": [
                    "string", "null"]}}, "bounds": _MATRIX, "vertices": {"type": "array", "items": _INTEGERS}},
                    "the memberships h_j = prod_k w_k^(v_jk)(theta_k(x)), theta_k a formula in the states (null: a "
-                   "Python callable), w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1) (ts/premises.py)")}
+                   "Python callable), w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1) (ts/premises.py)"),
+               "rate_of": {"enum": ["premises"], "description": "membership_rate bounds |dw_k/dt| per premise weight "
+                           "(in the order of premises/names), not |dh_k/dt| per rule (premise_rates.py)"}}
 
 #: Every key of :meth:`tsfuzzy.Certificate.to_dict` and its schema (the one definition of the fields).
 CERTIFICATE_FIELDS: dict[str, dict] = {

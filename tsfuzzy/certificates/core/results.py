@@ -117,25 +117,13 @@ class FuzzyLyapunov:
                    np.asarray(f["rate_proof"]["bound"], dtype=float) if f.get("rate_proof") else None)
 
     @property
-    def control_law(self):
-        """The non-PDC law (:class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.laws.NonPDCLaw`), or None for PDC."""
-        if self.F_j is None:
-            return None
-        from ..families.fuzzy_lyapunov.laws import NonPDCLaw
-
-        F = self.F_j if self.F_j.shape[0] == self.P_k.shape[0] else np.repeat(self.F_j, self.P_k.shape[0], axis=0)
-        return NonPDCLaw(F, self.P_k)
-
-    @property
     def lyapunov_matrix(self):
-        """P(h) as a :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix` (for a non-PDC law,
-        X(h)^-1 as an :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.non_pdc.InverseFuzzyMatrix`)."""
+        """P(h) as a :class:`~tsfuzzy.certificates.families.fuzzy_lyapunov.region.FuzzyMatrix` (a non-PDC law's
+        V = x^T X(h)^-1 x is the family's own: :func:`tsfuzzy.design.fuzzy_claim.fuzzy_claim` builds it)."""
         from ...lmi.simplex_polynomial import FuzzyMatrix
 
         if self.X_hi is not None:
-            from ..families.fuzzy_lyapunov.non_pdc import InverseFuzzyMatrix
-
-            return InverseFuzzyMatrix(self.P_k, self.X_hi)
+            raise TypeError("a non-PDC certificate's V = x^T X(h)^-1 x has no P(h) polynomial (P_k holds its X_k)")
         if self.exponents is None:
             return FuzzyMatrix.linear(self.P_k)
         return FuzzyMatrix(self.P_k, self.exponents, self.hull)

@@ -31,6 +31,8 @@ From these alone, in numpy:
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from ....exceptions import TsfuzzyError
@@ -127,12 +129,13 @@ def _non_pdc(cert: Certificate, data, rec: dict, phi, prob: dict, d) -> tuple[No
     return sol, rows + [RecheckRow(str(label), margin, cert.tolerance) for label, margin in lmis]
 
 
-def _lmi_rows(cert: Certificate, data, rec: dict, phi) -> tuple[tuple, list]:
+def _lmi_rows(cert: Certificate, data, rec: dict, phi, bits=None) -> tuple[tuple, list]:
     """((the file's P(h): a FuzzyMatrix, or an InverseFuzzyMatrix for a non-PDC law; the law: the PDC gains
     or the non-PDC law), the LMI rows and the rows of the file's own consistency)."""
     ev = _evidence(cert)
     r, n, m = data.A.shape[0], data.n, data.B.shape[2]
-    prob = dict(A=data.A, B=data.B, K=data.K, n=n, m=m, r=r, pairs=tuple(ev.pairs), max_active=int(ev.max_active))
+    prob = dict(A=data.A, B=data.B, K=data.K, n=n, m=m, r=r, pairs=tuple(ev.pairs), max_active=int(ev.max_active),
+                premise_bits=bits)
     d = scaling_of(cert, n, m).state
     if rec.get("law") == "non-pdc":
         law, rows = _non_pdc(cert, data, rec, phi, prob, d)
@@ -200,7 +203,7 @@ def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> li
         return [RecheckRow.check("a conditional certificate states no rate proof", proof is None)]
     if not isinstance(proof, dict):
         return [RecheckRow.check("a 'certified' fuzzy Lyapunov file holds the proof of its rate bound", False)]
-    stated = matrix(f"{_KEY}/rate_proof/bound", proof["bound"], (data.A.shape[0],))
+    stated = matrix(f"{_KEY}/rate_proof/bound", proof["bound"], phi.shape)
     boxes = int(proof["boxes"])
     rows = [RecheckRow(f"the stated proved rate bound {np.array2string(stated, precision=4)} <= phi",
                        float(np.min(1.0 - stated / phi)), 0.0)]
@@ -222,7 +225,8 @@ def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> li
                                    premise_form=form)
     except (TsfuzzyError, KeyError, TypeError, ValueError) as exc:
         raise bad(f"{_KEY}/premises", f"is not a structure of the memberships ({exc})") from None
-    again = prove_rate(ts, fm, law, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES))
+    again = prove_rate(ts, fm, law, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES),
+                       per_premise=rec.get("rate_of") == "premises")
     rows.append(RecheckRow.check(f"the rate bound proved again from the file's premises ({again.status}: "
                                  f"{again.message})", again.status == "proved"))
     if again.status == "proved" and again.bound is not None:
@@ -230,6 +234,23 @@ def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> li
         rows.append(RecheckRow(f"the stated proved bound >= the recomputed {np.array2string(again.bound, precision=6)}",
                                float(np.min(stated - again.bound)), 0.0))
     return rows
+
+
+def _premise_bits(rec: dict, r: int):
+    """The rules' premise vertices (r, p) of a file whose rates are per premise (``rate_of``), else None."""
+    if rec.get("rate_of") is None:
+        return None
+    premises = rec.get("premises")
+    if not isinstance(premises, dict):
+        raise bad(f"{_KEY}/rate_of", "rates per premise need the premises' structure (bounds/fuzzy_lyapunov/premises)")
+    bits = np.asarray(premises["vertices"], dtype=int)
+    p = bits.shape[1] if bits.ndim == 2 else -1
+    if bits.shape[0] != r or p < 1 or sorted(map(tuple, bits.tolist())) != sorted(
+            itertools.product((0, 1), repeat=p)):
+        raise bad(f"{_KEY}/premises/vertices", f"must list every corner of {{0, 1}}^p once, one per rule ({r})")
+    if "exponents" not in rec and rec.get("law") != "non-pdc":
+        raise bad(f"{_KEY}/rate_of", "rates per premise are checked by the polynomial or non-PDC conditions")
+    return bits
 
 
 def fuzzy_file_rows(cert: Certificate, data) -> list:
@@ -241,7 +262,8 @@ def fuzzy_file_rows(cert: Certificate, data) -> list:
     r = data.A.shape[0]
     if data.K.shape[0] not in (1, r):
         raise bad("gains", f"holds {data.K.shape[0]} gains for {r} rules")
-    phi = _vector(f"{_KEY}/membership_rate", rec["membership_rate"], r)
-    (fm, law), rows = _lmi_rows(cert, data, rec, phi)
+    bits = _premise_bits(rec, r)
+    phi = _vector(f"{_KEY}/membership_rate", rec["membership_rate"], r if bits is None else bits.shape[1])
+    (fm, law), rows = _lmi_rows(cert, data, rec, phi, bits)
     c, level = _level_rows(cert, data, rec, fm)
     return rows + level + _rate_rows(cert, data, rec, fm, law, phi, c)

@@ -92,12 +92,14 @@ from dataclasses import replace
 
 import numpy as np
 
+from ....exceptions import ParameterError
 from ...core.caveats import caveats
 from ...core.certificate import CONDITIONAL, Certificate
 from ...core.evidence import Evidence, names_and_units
 from .build import max_rate, search
 from .lmis import FuzzySolution, check_fuzzy_model, check_membership_rate, fuzzy_blocks, recheck_fuzzy
 from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
+from .premise_rates import premise_rates
 from .non_pdc import LAWS, NonPDCSolution, search_non_pdc
 from .non_pdc import REFERENCE as NON_PDC_REFERENCE
 from .polynomial import PolynomialForm, PolynomialSolution, rate_vertices, search_polynomial
@@ -144,7 +146,7 @@ def _not_certified(base: dict, res: dict, K, why: tuple, P=None, rows=()) -> Cer
                        **base)
 
 
-def _region_claims(ts, sol) -> dict:
+def _region_claims(ts, sol, per_premise: bool = False) -> dict:
     """The level c, the sampled rates on Omega_c, the inner ellipsoid P_hi, and, when the model records its
     memberships' structure, the rate bound proved (or refuted) on Omega_c (:mod:`.rate_proof`).
 
@@ -158,22 +160,23 @@ def _region_claims(ts, sol) -> dict:
     P_hi, hi_margin = inner_matrix(sol.P)
     structured = getattr(ts, "premise_form", None) is not None
     law = getattr(sol, "law", sol.K)  # the non-PDC law, or the PDC gains
+    of = ts.premise_form.weights if per_premise else None  # rates of the premise weights, or of the memberships
 
     def claims(lv: dict, **more) -> dict:
         return dict(lv, c_region=c_region, P_hi=P_hi, hi_margin=hi_margin, proof=None, attempts=[],
                     sampled_level=lv["level"], refuted=None, **more)
 
-    lv = rate_level(ts, sol.P, law, sol.phi, c_region, coarse=structured)
+    lv = rate_level(ts, sol.P, law, sol.phi, c_region, coarse=structured, of=of)
     if not structured or not lv["ok"]:
-        return claims(lv if not structured else rate_level(ts, sol.P, law, sol.phi, c_region))
+        return claims(lv if not structured else rate_level(ts, sol.P, law, sol.phi, c_region, of=of))
     ratio = float(np.max(np.asarray(lv["max_rates"]) / sol.phi))
-    proof, attempts = proved_level(ts, sol.P, law, sol.phi, lv["level"], ratio)
+    proof, attempts = proved_level(ts, sol.P, law, sol.phi, lv["level"], ratio, per_premise)
     # each refuted point with V there: a level c >= V(point) holds it and cannot be certified, proved or not
     refuted = [(lyapunov_value_at(ts, sol.P, a.point), a) for a in attempts if a.status == "refuted"]
     cap = min((v for v, _ in refuted), default=np.inf)
     if proof is not None and proof.level < cap:
         return dict(claims(lv), proof=proof, attempts=attempts, level=proof.level)
-    out = dict(claims(rate_level(ts, sol.P, law, sol.phi, c_region)), attempts=attempts)
+    out = dict(claims(rate_level(ts, sol.P, law, sol.phi, c_region, of=of)), attempts=attempts)
     if refuted and out["ok"]:  # the sample missed what the proof found: no level rests on that sample
         out.update(refuted=min(refuted, key=lambda va: va[0]), ok=False)
     return out
@@ -202,7 +205,15 @@ def _rate_failure(ts, sol, lv: dict) -> str:
             + "".join("; " + w for w in sample_warnings(lv)))
 
 
-def _record(sol) -> tuple[dict, str, str, str]:
+def _vertex_text(sol, bits) -> str:
+    """Where the rate term is checked, in words: the rule-rate polytope's vertices or the premise box's corners."""
+    if bits is not None:
+        return (f"the {2 ** np.asarray(bits).shape[1]} corners of the premise-rate box {{|dw_k/dt| <= phi_k}} "
+                "(premise_rates.py)")
+    return f"the {len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}}"
+
+
+def _record(sol, bits=None) -> tuple[dict, str, str, str]:
     """The form's own fields of ``bounds["fuzzy_lyapunov"]``, the V written out, a note on the form, and the
     name of the matrices whose ellipsoids cover Omega_c."""
     if isinstance(sol, NonPDCSolution):
@@ -211,8 +222,8 @@ def _record(sol) -> tuple[dict, str, str, str]:
                 "x^T (sum_k h_k(x) X_k)^-1 x",
                 f"conditions: the non-PDC law u = -F(h) X(h)^-1 x with F(h) = sum_j h_j F_j, X(h) = sum_k h_k X_k "
                 f"(Guerra & Vermeiren 2004; in continuous time Guerra, Bernal, Guelton & Labiod 2012): He(A(h) X(h) "
-                f"- B(h) F(h)) - sum_k (dh_k/dt) X_k < 0 at the {len(rate_vertices(sol.phi))} vertices of "
-                f"{{|dh_k/dt| <= phi_k, sum_k dh_k/dt = 0}}, Pólya degree {sol.polya}; the gains stored are the "
+                f"- B(h) F(h)) - sum_k (dh_k/dt) X_k < 0 at {_vertex_text(sol, bits)}, Pólya degree {sol.polya}; "
+                "the gains stored are the "
                 "law's values at the rules, K_j = F_j X_j^-1 (between the rules the law is not their PDC "
                 "interpolation: run Design.law, tsf.NonPDC)",
                 "X_hi >= every X_k (numpy-checked), so Omega_c lies in x^T X_hi^-1 x <= c")
@@ -225,8 +236,8 @@ def _record(sol) -> tuple[dict, str, str, str]:
         return (own,
                 "x^T P(h(x)) x (P(h) = sum_alpha h^alpha P_alpha, degree "
                 f"{sol.form.degree} in h)",
-                f"conditions: {sol.form.label} ({len(rate_vertices(sol.phi))} vertices of {{|dh_k/dt| <= phi_k, "
-                "sum_k dh_k/dt = 0}; the rate term is linear in dh/dt, so its vertices are exact)"
+                f"conditions: {sol.form.label} ({_vertex_text(sol, bits)}; the rate term is linear in the rates, so "
+                "its vertices are exact)"
                 + ("" if sol.M is None else f"; synthesis: the dilated LMIs with Finsler multipliers M = -Y^-T, "
                    f"N = mu M, mu = {sol.mu:.3g} (line search), re-checked in the analysis form")
                 + ("; Pólya degree 0: relaxation='polya' with degree=d (d = g is a good start) usually certifies "
@@ -263,7 +274,8 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
     from .region import sample_warnings
 
     c, P_hi = rg["level"], rg["P_hi"]
-    own, V, form_note, hull_note = _record(sol)
+    bits = prob.get("premise_bits")
+    own, V, form_note, hull_note = _record(sol, bits)
     Pinv = np.linalg.inv(P_hi)
     roa = {"level": float(c), "extents": {s: float(np.sqrt(c * Pinv[k, k])) for k, s in enumerate(ts.state_names)}}
     rates = _fmt(rg["max_rates"])
@@ -308,6 +320,14 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
                      + "; feasibility is monotone in phi, so every smaller phi certifies these LMIs too")
     if ts.origin is not None and ts.origin.note:
         notes.append(ts.origin.note)
+    if bits is not None:  # the bound is per premise weight (premise_rates.py), not per rule
+        names = ", ".join(ts.premise_form.names)
+        words = f"|dw_k/dt| <= phi_k for the weight of each premise ({names})"
+        notes = [t.replace("|dh_k/dt| <= phi_k", words).replace("|dh_k/dt|", "|dw_k/dt|") for t in notes]
+        assumption = assumption.replace("|dh_k/dt| <= phi_k", words).replace("|dh_k/dt|", "|dw_k/dt|")
+        notes.append(f"the rate term sum_j (dh_j/dt) dP/dh_j = sum_k (dw_k/dt) sum_j s_jk (h_j + h_j^k) dP/dh_j is "
+                     f"checked at the {2 ** bits.shape[1]} corners of the premise-rate box (premise_rates.py): a "
+                     "bound per premise, tighter than the bounds per rule it implies")
     base = dict(base, scope=base["scope"] + "; " + assumption, scaling=res["found"]["scaling"].to_dict())
     fl = dict(own, membership_rate=sol.phi.tolist(), level=float(c), region_level=float(rg["c_region"]),
               sampled_max_rate=np.asarray(rg["max_rates"]).tolist(), sample_points=int(rg["points"]),
@@ -320,6 +340,8 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
     form = getattr(ts, "premise_form", None)
     if form is not None:  # the memberships' structure (formulas where they are written: tsfuzzy verify reads them)
         fl["premises"] = form.to_record()
+    if bits is not None:
+        fl["rate_of"] = "premises"
     if proved:
         fl["rate_proof"] = {"status": "proved", "bound": np.asarray(rg["proof"].bound).tolist(),
                             "boxes": int(rg["proof"].boxes), "method": "interval arithmetic and bisection over "
@@ -434,10 +456,17 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
 
     synthesis = gains is None
     ts = check_fuzzy_model(ts)
-    phi = check_membership_rate(ts, membership_rate)
+    per_premise = isinstance(membership_rate, dict)
+    phi, bits = premise_rates(ts, membership_rate) if per_premise else (check_membership_rate(ts, membership_rate),
+                                                                         None)
     polya = _law(law, synthesis, lyapunov_degree, rate_term, relaxation, degree)
     mu = _input_bound(input_bound, polya)
     form = None if polya is not None else _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
+    if per_premise and form is None and polya is None:  # the published form's rate term is per rule
+        if str(rate_term).lower() == "slack":
+            raise ParameterError('rate_term="slack" bounds rates per rule; a bound per premise is checked at the '
+                                 'corners of its box: leave rate_term at "auto"')
+        form = PolynomialForm(1, 0)  # the same V = x^T (sum_k h_k P_k) x, in the polynomial conditions
     term = "vertices" if polya is not None else _rate_term(ts, rate_term, phi, form)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
     K = None if synthesis else check_gains(ts, gains)
@@ -453,7 +482,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         reasons = list(reasons) + ["this is necessary for the fuzzy Lyapunov conditions too: their coefficient "
                                    "Q_kkk < 0 makes rule k's own closed loop A_k - B_k K_k Hurwitz"]
         return refusal_certificate(base, reasons, K, "not run: a necessary condition fails"), None
-    prob = dict(_problem(ts, K, setup, args), rate_term=term, region_widths=_region_widths(ts))
+    prob = dict(_problem(ts, K, setup, args), rate_term=term, region_widths=_region_widths(ts), premise_bits=bits)
     if polya is not None:
         def search_at(p, rates, tol):
             return search_non_pdc(p, rates, tol, polya, mu)
@@ -482,7 +511,7 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
         P_last = None if last is None else (last.P.hull[0] if form is not None or polya is not None else last.P[0])
         return _not_certified(base, res, K, (why,), rows=res.get("rows", ()), P=P_last), None
     sol = found["solution"]
-    rg = _region_claims(ts, sol)
+    rg = _region_claims(ts, sol, per_premise)
     if not rg["ok"] or not rg["hi_margin"] > 0:
         why = _rate_failure(ts, sol, rg) if not rg["ok"] else "the inner ellipsoid P_hi >= P_k failed its check"
         if rg["refuted"] is not None:
@@ -512,10 +541,13 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
         holds 0 strictly inside.
     gains : array_like
         (r, m, n) PDC gains or (m, n) one common gain (u = -K x).
-    membership_rate : float, array_like or "max"
+    membership_rate : float, array_like, dict or "max"
         phi: |dh_k/dt| <= phi_k assumed on the certified level set; one
         number for every rule, one per rule, or "max" (the largest uniform
-        phi that certifies, by bisection on log phi in [1e-4, 1e4]).
+        phi that certifies, by bisection on log phi in [1e-4, 1e4]); or
+        {premise: phi_k}, a bound on each premise weight's rate |dw_k/dt| of
+        product memberships (:mod:`.premise_rates`; the polynomial conditions,
+        degree 1 unless ``lyapunov_degree`` says otherwise).
     solver, tolerance, scale
         As :func:`tsfuzzy.certify`.
     lyapunov_degree : int, optional

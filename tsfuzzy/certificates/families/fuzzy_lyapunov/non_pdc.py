@@ -65,8 +65,8 @@ from ....lmi.direct import VarSpec, bmat_any, sym, transpose
 from ...core.verify import EPS, check_negative, definiteness_margin, rounding_error
 from .build import VAR_MAX, new_log, scaled_rules, take_point, why_not
 from .laws import NonPDCLaw
-from .lmis import rate_vertices
-from .polynomial import MAX_CONDITIONS, rate_polynomial
+from .polynomial import MAX_CONDITIONS
+from .premise_rates import rate_points, rate_term
 
 __all__ = ["NonPDCSolution", "InverseFuzzyMatrix", "upper_margin", "input_blocks", "non_pdc_conditions", "recheck_non_pdc", "search_non_pdc",
            "REFERENCE", "LAWS"]
@@ -174,7 +174,8 @@ def _linear(values) -> dict:
     return sp.linear(list(values))
 
 
-def non_pdc_conditions(A, B, X, F, vertices, polya: int, pairs, max_active: int, magnitude: bool = False):
+def non_pdc_conditions(A, B, X, F, vertices, polya: int, pairs, max_active: int, magnitude: bool = False,
+                       bits=None):
     """([(label, Y)] that must be < 0: every Pólya coefficient of (1) at every vertex; [(label, X_k)] > 0).
 
     ``X`` one matrix per rule, ``F`` one per rule or one in all (cvxpy, the direct backend's batched values,
@@ -189,10 +190,9 @@ def non_pdc_conditions(A, B, X, F, vertices, polya: int, pairs, max_active: int,
     core = sp.add(AX, BF if magnitude else sp.scaled(BF, -1.0))
     he = {a: M + transpose(M) for a, M in core.items()}
     Xp = _linear(X)
-    dX = [sp.times_simplex(sp.derivative(Xp, k), 2) for k in range(r)]
     neg = []
     for v in np.asarray(vertices, dtype=float):
-        rate = rate_polynomial(dX, np.abs(v) if magnitude else -v)
+        rate = rate_term(Xp, np.abs(v) if magnitude else -v, 2, bits, magnitude)
         L = sp.drop_vanishing(sp.times_simplex(sp.add(he, rate), polya), pairs, max_active)
         tag = "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
         neg += [(f"non-PDC V' at rate vertex {tag}, coefficient {a}", L[a] / sp.multinomial(a))
@@ -204,10 +204,11 @@ def non_pdc_conditions(A, B, X, F, vertices, polya: int, pairs, max_active: int,
 def recheck_non_pdc(prob: dict, sol: NonPDCSolution, tolerance: float, state_scale=None):
     """Every LMI of (1) rebuilt in numpy from (A_i, B_i, F_j, X_k, phi): (passed, worst, rows)."""
     A, B, r, n = list(prob["A"]), list(prob["B"]), prob["r"], prob["n"]
-    vertices = rate_vertices(sol.phi)
+    bits = prob.get("premise_bits")
+    vertices = rate_points(sol.phi, bits)
     args = (vertices, sol.polya, prob["pairs"], prob["max_active"])
-    neg, pos = non_pdc_conditions(A, B, list(sol.X), list(sol.F), *args)
-    negm, posm = non_pdc_conditions(A, B, list(sol.X), list(sol.F), *args, magnitude=True)
+    neg, pos = non_pdc_conditions(A, B, list(sol.X), list(sol.F), *args, bits=bits)
+    negm, posm = non_pdc_conditions(A, B, list(sol.X), list(sol.F), *args, magnitude=True, bits=bits)
     size = n + prob["m"] + 4 * r * r * sp.term_count(sol.polya + 2, r)  # a bound on the terms of one coefficient
     d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
     ok, worst, rows = check_negative(neg, tolerance, congruence=d, errors=[rounding_error(M, size) for _, M in negm])
@@ -238,13 +239,13 @@ def input_blocks(F, X, bound) -> list:
 
 
 def _lmis(A, B, v: dict, r: int, nz: int, n: int, vertices, polya: int, pairs, max_active: int,
-          bound=None) -> list:
+          bound=None, bits=None) -> list:
     """The PSD blocks on the direct backend's batched values: -(1) - t I, X_k in [t I, I], |F~_j| bounded, and
     (2) for the scaled bounds ``bound`` (one per input) when given."""
     t = v["t"]
     X = [v[f"X{k}"] for k in range(r)]
     F = [v[f"F{j}"] for j in range(nz)]
-    neg, pos = non_pdc_conditions(A, B, X, F, vertices, polya, pairs, max_active)
+    neg, pos = non_pdc_conditions(A, B, X, F, vertices, polya, pairs, max_active, bits=bits)
     I_n = np.eye(n)
     out = [-sym(M) - t * I_n for _, M in neg]
     out += [sym(Xk) - t * I_n for _, Xk in pos] + [I_n - sym(Xk) for _, Xk in pos]
@@ -282,7 +283,7 @@ def search_non_pdc(prob: dict, phi: np.ndarray, tolerance: float, polya: int, in
     out = new_log()
     if prob["solver"] != "CLARABEL":
         raise ParameterError(f"law='non-pdc' is compiled for Clarabel only; got solver={prob['solver']!r}")
-    vertices = rate_vertices(phi)
+    vertices = rate_points(phi, prob.get("premise_bits"))
     r, n, m = prob["r"], prob["n"], prob["m"]
     count = len(vertices) * sp.term_count(2 + polya, r)
     if count > MAX_CONDITIONS:
@@ -298,7 +299,8 @@ def search_non_pdc(prob: dict, phi: np.ndarray, tolerance: float, polya: int, in
         scaled = None if input_bound is None else input_bound / sc.input  # |u~_s| <= mu / s_s
 
         def psd(v):
-            return _lmis(A, B, v, r, nz, n, vertices, polya, prob["pairs"], prob["max_active"], scaled)
+            return _lmis(A, B, v, r, nz, n, vertices, polya, prob["pairs"], prob["max_active"], scaled,
+                         prob.get("premise_bits"))
 
         values, outcome = solve_direct(specs, psd, lambda v: -v["t"].reshape(-1))
         ok = outcome.group in ("solution", "inaccurate")

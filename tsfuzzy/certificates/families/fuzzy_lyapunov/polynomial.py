@@ -67,6 +67,7 @@ from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .build import new_log, scaled_rules, take_point, why_not
 from .lmis import rate_vertices
+from .premise_rates import rate_points, rate_term
 
 __all__ = ["PolynomialForm", "PolynomialSolution", "rate_vertices", "closed_loop", "conditions",
            "recheck_polynomial", "search_polynomial", "MAX_CONDITIONS", "REFERENCE"]
@@ -136,13 +137,8 @@ def polya_terms(P: dict, form: PolynomialForm, pairs, max_active: int) -> dict:
     return sp.drop_vanishing(sp.times_simplex(P, form.polya), pairs, max_active)
 
 
-def rate_polynomial(dP: list, v) -> dict:
-    """sum_k v_k dP/dh_k (the partial derivatives ``dP``, already of the conditions' degree) at the vertex v."""
-    parts = [sp.scaled(dP[k], float(v[k])) for k in range(len(dP)) if v[k] != 0 and dP[k]]
-    return sp.add(*parts) if parts else {}
-
-
-def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, max_active: int):
+def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, max_active: int, bits=None,
+               magnitude: bool = False):
     """([(label, L)] that must be < 0, [(label, hull matrix)] that must be > 0).
 
     ``P`` maps exponents to the P_alpha (cvxpy variables, batched arrays or
@@ -155,10 +151,9 @@ def conditions(G: dict, q: int, P: dict, vertices, form: PolynomialForm, pairs, 
     r = len(next(iter(P)))
     PG = sp.product(P, G, operator.matmul)
     he = {a: X + transpose(X) for a, X in PG.items()}
-    dP = [sp.times_simplex(sp.derivative(P, k), q + 1) for k in range(r)]
     neg = []
     for v in np.asarray(vertices, dtype=float):
-        rate = rate_polynomial(dP, v)
+        rate = rate_term(P, v, form.degree + q, bits, magnitude)
         L = polya_terms(sp.add(he, rate), form, pairs, max_active)
         tag = "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
         neg += [(f"V' at rate vertex {tag}, coefficient {a}", L[a] / sp.multinomial(a))
@@ -199,7 +194,7 @@ def _solve(prob: dict, sc, vertices, form: PolynomialForm) -> tuple[dict | None,
     I_n = np.eye(n)
 
     def lmis(P, t):
-        neg, pos = conditions(G, q, P, vertices, form, prob["pairs"], prob["max_active"])
+        neg, pos = conditions(G, q, P, vertices, form, prob["pairs"], prob["max_active"], prob.get("premise_bits"))
         return [-sym(M) - t * I_n for _, M in neg] + [sym(H) - t * I_n for _, H in pos] + \
             [HULL_MAX * I_n - sym(H) for _, H in pos]
 
@@ -242,11 +237,12 @@ def recheck_polynomial(prob: dict, sol: PolynomialSolution, tolerance: float, st
     form, fm = sol.form, sol.P
     P = {tuple(int(e) for e in a): X for a, X in zip(fm.exponents, fm.coefficients)}
     Pabs = {a: np.abs(X) for a, X in P.items()}
-    vertices = rate_vertices(sol.phi)
+    bits = prob.get("premise_bits")
+    vertices = rate_points(sol.phi, bits)
     G, q = closed_loop(prob["A"], prob["B"], sol.K)
     Gm, _ = closed_loop(prob["A"], prob["B"], sol.K, magnitude=True)
-    neg, pos = conditions(G, q, P, vertices, form, prob["pairs"], prob["max_active"])
-    negm, posm = conditions(Gm, q, Pabs, np.abs(vertices), form, prob["pairs"], prob["max_active"])
+    neg, pos = conditions(G, q, P, vertices, form, prob["pairs"], prob["max_active"], bits)
+    negm, posm = conditions(Gm, q, Pabs, np.abs(vertices), form, prob["pairs"], prob["max_active"], bits, True)
     n, r = prob["n"], prob["r"]
     size = n + len(P) * len(G) * sp.term_count(form.polya + q + 1, r)  # a bound on the terms of one coefficient
     d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
@@ -262,7 +258,7 @@ def recheck_polynomial(prob: dict, sol: PolynomialSolution, tolerance: float, st
 def search_polynomial(prob: dict, phi: np.ndarray, tolerance: float, form: PolynomialForm) -> dict:
     """The first re-checked point for the rates ``phi``, per scaling (given gains: analysis only)."""
     out = new_log()
-    vertices = rate_vertices(phi)
+    vertices = rate_points(phi, prob.get("premise_bits"))
     check_size(prob, form, len(vertices))
     for sc in rule_scalings(prob["A"], prob["B"], prob["K"], enabled=prob["scale"]):
         values, outcome = _solve(prob, sc, vertices, form)

@@ -53,9 +53,8 @@ from ....lmi.scaling import Scaling
 from ...core.search import rule_scalings
 from ...core.verify import check_negative, definiteness_margin, rounding_error
 from .build import MUS, VAR_MAX, new_log, scaled_rules, take_point, why_not
-from .lmis import rate_vertices
-from .polynomial import (MAX_CONDITIONS, PolynomialForm, PolynomialSolution, exponents_of, polya_terms,
-                         rate_polynomial)
+from .premise_rates import rate_points, rate_term
+from .polynomial import MAX_CONDITIONS, PolynomialForm, PolynomialSolution, exponents_of, polya_terms
 
 __all__ = ["finsler_conditions", "recheck_finsler", "search_polynomial_synthesis", "synthesis_scalings"]
 
@@ -100,7 +99,7 @@ def _blocks(rate: dict, b11: dict, b12: dict, b22: dict, form: PolynomialForm, p
 
 
 def finsler_conditions(A, B, K, P: dict, M, N, vertices, form: PolynomialForm, pairs, max_active: int,
-                       magnitude: bool = False) -> tuple[list, list]:
+                       magnitude: bool = False, bits=None) -> tuple[list, list]:
     """The coefficients of (1) that must be < 0 (numpy), and P(h)'s hull matrices that must be > 0.
 
     ``magnitude``: the same sums with every term's magnitude (the rounding bound of the re-check).
@@ -124,10 +123,9 @@ def finsler_conditions(A, B, K, P: dict, M, N, vertices, form: PolynomialForm, p
     Mc = _constant(M_, r, D)
     b12 = sp.add(Ph, Mc, GN if magnitude else sp.scaled(GN, -1.0))
     b22 = _constant(N_ + N_.T, r, D)
-    dP = [sp.times_simplex(sp.derivative(P_, k), D - form.degree + 1) for k in range(r)]
     neg = []
     for v in np.asarray(vertices, dtype=float):
-        rate = rate_polynomial(dP, np.abs(v) if magnitude else v)
+        rate = rate_term(P_, np.abs(v) if magnitude else v, D, bits, magnitude)
         tag = ", ".join(f"{x:.4g}" for x in v)
         neg += _blocks(rate, b11, b12, b22, form, pairs, max_active, f"Q at rate vertex ({tag})")
     Pd = polya_terms(P_, form, pairs, max_active)
@@ -139,11 +137,13 @@ def recheck_finsler(prob: dict, sol: PolynomialSolution, tolerance: float, state
     """Every coefficient of (1) rebuilt in numpy from the solution in user coordinates: (passed, worst, rows)."""
     fm, form = sol.P, sol.form
     P = {tuple(int(e) for e in a): X for a, X in zip(fm.exponents, fm.coefficients)}
-    vertices = rate_vertices(sol.phi)
+    bits = prob.get("premise_bits")
+    vertices = rate_points(sol.phi, bits)
     A, B, K = list(prob["A"]), list(prob["B"]), list(sol.K)
-    neg, pos = finsler_conditions(A, B, K, P, sol.M, sol.N, vertices, form, prob["pairs"], prob["max_active"])
+    neg, pos = finsler_conditions(A, B, K, P, sol.M, sol.N, vertices, form, prob["pairs"], prob["max_active"],
+                                  bits=bits)
     negm, posm = finsler_conditions(A, B, K, P, sol.M, sol.N, vertices, form, prob["pairs"], prob["max_active"],
-                                    magnitude=True)
+                                    magnitude=True, bits=bits)
     n, r = prob["n"], prob["r"]
     size = 2 * n + 4 * len(P) * (r * r + 2) * sp.term_count(form.polya + _degree(form), r)
     d = np.ones(n) if state_scale is None else np.asarray(state_scale, dtype=float)
@@ -156,7 +156,7 @@ def recheck_finsler(prob: dict, sol: PolynomialSolution, tolerance: float, state
 
 
 def _synthesis_lmis(A, B, v: dict, exps, names, vertices, form: PolynomialForm, mu: float, pairs, max_active: int,
-                    nz: int, n: int):
+                    nz: int, n: int, bits=None):
     """The PSD blocks of (2) and the normalization, on the direct backend's batched values ``v``."""
     r = len(A)
     D = _degree(form)
@@ -168,11 +168,10 @@ def _synthesis_lmis(A, B, v: dict, exps, names, vertices, form: PolynomialForm, 
     b12 = sp.add(sp.times_simplex(Pt, D - form.degree), _constant(-Y, r, D),
                  {a: mu * transpose(X) for a, X in GY.items()})
     b22 = _constant(-mu * (Y + transpose(Y)), r, D)
-    dP = [sp.times_simplex(sp.derivative(Pt, k), D - form.degree + 1) for k in range(r)]
     I2, I_n = np.eye(2 * n), np.eye(n)
     out = []
     for vert in np.asarray(vertices, dtype=float):
-        rate = rate_polynomial(dP, vert)
+        rate = rate_term(Pt, vert, D, bits)
         out += [-sym(M) - t * I2 for _, M in _blocks(rate, b11, b12, b22, form, pairs, max_active, "")]
     hull = polya_terms(Pt, form, pairs, max_active)
     for a, H in hull.items():
@@ -229,7 +228,7 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
     if prob["solver"] != "CLARABEL":
         raise ParameterError(f"synthesis with lyapunov_degree is compiled for Clarabel only; got solver="
                              f"{prob['solver']!r}")
-    vertices = rate_vertices(phi)
+    vertices = rate_points(phi, prob.get("premise_bits"))
     _check_size(prob, form, len(vertices))
     n, m = prob["n"], prob["m"]
     nz = 1 if prob["common"] else prob["r"]
@@ -242,7 +241,7 @@ def search_polynomial_synthesis(prob: dict, phi: np.ndarray, tolerance: float, f
         A, B = list(A_s), list(B_s)
         for mu in MUS:
             psd = lambda v: _synthesis_lmis(A, B, v, exps, names, vertices, form, mu, prob["pairs"],  # noqa: E731
-                                            prob["max_active"], nz, n)
+                                            prob["max_active"], nz, n, prob.get("premise_bits"))
             values, outcome = solve_direct(specs, psd, lambda v: -v["t"].reshape(-1))
             ok = outcome.group in ("solution", "inaccurate")
             t = float(np.asarray(values["t"], dtype=float).reshape(-1)[0]) if ok else None

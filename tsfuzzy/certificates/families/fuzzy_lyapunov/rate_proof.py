@@ -105,7 +105,7 @@ def _quadratic_lower(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
     return total - 4 * (n * n + 2) * _EPS * scale
 
 
-def _interval_rate(form, flow, lo, hi) -> np.ndarray:
+def _interval_rate(form, flow, lo, hi, per_premise: bool = False) -> np.ndarray:
     """Per rule, an upper bound of |dh_j/dt| over the box (module notes, steps 2-3); ``flow(lo, hi)`` encloses x'
     there (:func:`.laws.flow_enclosure`)."""
     flo, fhi = flow(lo, hi)
@@ -121,6 +121,8 @@ def _interval_rate(form, flow, lo, hi) -> np.ndarray:
         speed[k] = max(abs(dtheta.lo), abs(dtheta.hi)) / (thi - tlo) * (1 + 1e-12)
         w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
         w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
+    if per_premise:  # |dw_k/dt| <= |theta_k'| / (hi_k - lo_k) (the clip only lowers it)
+        return speed
     bound = np.zeros(form.n_rules)
     for j, v in enumerate(form.vertices):
         top = np.where(np.asarray(v) == 1, w_hi, 1.0 - w_lo)  # the largest value of each factor on the box
@@ -130,7 +132,25 @@ def _interval_rate(form, flow, lo, hi) -> np.ndarray:
     return bound * (1 + 1e-12)
 
 
-def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
+def _value_lower(form, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """A lower bound of V = sum_j h_j(x) x^T P_j x over the box, from q_j <= x^T P_j x there and the memberships'
+    lower ends h_lo (products of the weights' intervals): V >= sum_j h_lo_j q_j + (1 - sum_j h_lo_j) min_j q_j
+    (the rest of the simplex's mass on the smallest q). -inf where theta has no enclosure on the box."""
+    w_lo, w_hi = np.zeros(len(form.functions)), np.zeros(len(form.functions))
+    try:
+        for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
+            value, _ = gradient_enclosure(f, lo, hi)
+            w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
+            w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
+    except (DomainError, NotEnclosableError, TypeError):
+        return -np.inf
+    h_lo = np.array([np.prod(np.where(np.asarray(v) == 1, w_lo, 1.0 - w_hi)) for v in form.vertices])
+    h_lo = h_lo * (1 - 1e-12)  # below the rounding of the products
+    rest = max(0.0, 1.0 - float(h_lo.sum()))
+    return float(h_lo @ q + rest * q.min()) - 1e-12 * float(np.abs(q).max())
+
+
+def _point_rate(ts, form, K, x: np.ndarray, per_premise: bool = False) -> np.ndarray:
     """|dh_j/dt| at the point x along the TS closed loop, by the structure's formula (floats)."""
     xdot = loop_velocity(ts, K, x[None])[1][0]
     p = len(form.functions)
@@ -141,6 +161,8 @@ def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
         theta = (value.lo + value.hi) / 2
         if tlo < theta < thi:  # the clip is inactive: w_k' = theta_k' / (hi - lo)
             dw[k] = sum((g.lo + g.hi) / 2 * xs for g, xs in zip(grad, xdot)) / (thi - tlo)
+    if per_premise:
+        return np.abs(dw)
     rates = np.zeros(form.n_rules)
     for j, v in enumerate(form.vertices):
         factors = np.where(np.asarray(v) == 1, w, 1.0 - w)
@@ -150,8 +172,9 @@ def _point_rate(ts, form, K, x: np.ndarray) -> np.ndarray:
     return rates
 
 
-def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> RateProof:
-    """Prove or refute |dh_k/dt| <= phi_k on Omega_c = {x^T P(h(x)) x <= level} (module notes).
+def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES, per_premise: bool = False) -> RateProof:
+    """Prove or refute |dh_k/dt| <= phi_k on Omega_c = {x^T P(h(x)) x <= level} (module notes); with
+    ``per_premise``, |dw_k/dt| <= phi_k for each premise weight (:mod:`.premise_rates`).
 
     ``ts.premise_form`` must be set; ``P`` a stack (r, n, n), a FuzzyMatrix or an InverseFuzzyMatrix; ``K``
     the law: PDC gains (rules or 1, m, n) or a :class:`~.laws.NonPDCLaw`.
@@ -165,6 +188,8 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
     cond = max(float(np.linalg.cond(Pb)) for Pb in fm.hull)
     e = level_extent(fm, level) * (1 + 1e-9 + 16 * fm.hull.shape[1] * cond * _EPS)
     hull, c = fm.hull, float(level)
+    linear = isinstance(fm, FuzzyMatrix) and fm.degree == 1 and np.array_equal(
+        fm.exponents, np.eye(fm.exponents.shape[0], dtype=int)) and hull.shape[0] == form.n_rules
     heap: list = [(0.0, 0, -e, e)]
     count, proved_bound, serial = 0, np.zeros(phi.shape[0]), 1
     try:
@@ -174,10 +199,13 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
                     f"the rate bound was neither proved nor refuted within {max_boxes} boxes of Omega_c"))
             _, _, lo, hi = heapq.heappop(heap)
             count += 1
-            if np.all(_quadratic_lower(hull, lo, hi) > c):
+            q = _quadratic_lower(hull, lo, hi)
+            if np.all(q > c):
                 continue  # outside every ellipsoid of the hull, so outside Omega_c
+            if linear and _value_lower(form, q, lo, hi) > c:
+                continue  # V > c on the box: the memberships there weigh the P_j it is above c for
             try:
-                bound = _interval_rate(form, G, lo, hi)
+                bound = _interval_rate(form, G, lo, hi, per_premise)
             except DomainError:  # e.g. a denominator's interval holds 0 on this box: a smaller box may not
                 bound = np.full(phi.shape[0], np.inf)
             if np.all(bound <= phi):
@@ -186,15 +214,15 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
             mid = (lo + hi) / 2
             if lyapunov_value_at(ts, fm, mid) <= c * (1 - 1e-9):
                 try:
-                    rates = _point_rate(ts, form, K, mid)
+                    rates = _point_rate(ts, form, K, mid, per_premise)
                 except DomainError:  # theta's formula is singular at this point: no test here
                     rates = np.zeros_like(phi)
                 bad = rates > phi * (1 + 1e-9)
                 if np.any(bad):
                     k = int(np.argmax(rates / phi))
                     return RateProof("refuted", boxes=count, point=mid, rule=k, rate=float(rates[k]), level=c,
-                                     message=f"|dh_{k + 1}/dt| = {rates[k]:.4g} > phi_{k + 1} = {phi[k]:.4g} at a "
-                                             "point of Omega_c")
+                                     message=f"|d{'w' if per_premise else 'h'}_{k + 1}/dt| = {rates[k]:.4g} > "
+                                             f"phi_{k + 1} = {phi[k]:.4g} at a point of Omega_c")
             s = int(np.argmax((hi - lo) / e))
             left_hi, right_lo = hi.copy(), lo.copy()
             left_hi[s] = right_lo[s] = mid[s]
@@ -206,7 +234,8 @@ def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES) -> Ra
         return RateProof("undecided", boxes=count, level=c,
                          message=f"a scheduling variable has no interval derivative here ({exc})")
     return RateProof("proved", bound=proved_bound, boxes=count, level=c,
-                     message=f"|dh_k/dt| <= {np.array2string(proved_bound, precision=4)} on Omega_c, proved on "
+                     message=f"|d{'w' if per_premise else 'h'}_k/dt| <= {np.array2string(proved_bound, precision=4)} "
+                             "on Omega_c, proved on "
                              f"{count} boxes by interval arithmetic")
 
 
@@ -216,12 +245,16 @@ LEVEL_FRACTIONS = (1.0, 0.8, 0.6, 0.4, 0.2, 0.05)
 #: boxes per level tried, and in all
 BOXES_PER_LEVEL = 1500
 BOXES_IN_ALL = 5000
+#: the boxes each level still to try keeps from the budget (a small level is often proved in a few boxes
+#: where a level near the sampled one is not proved in many)
+BOXES_KEPT = 250
 #: a sampled rate this close to phi (as a fraction) skips the sampled level itself: the enclosure, which
 #: overestimates, cannot prove a bound the sample nearly reaches
 TIGHT_SAMPLE = 0.97
 
 
-def proved_level(ts, P, K, phi, sampled_level: float, sampled_ratio: float = 0.0) -> tuple[RateProof | None, list]:
+def proved_level(ts, P, K, phi, sampled_level: float, sampled_ratio: float = 0.0,
+                 per_premise: bool = False) -> tuple[RateProof | None, list]:
     """The first level of :data:`LEVEL_FRACTIONS` x ``sampled_level`` whose rate bound is proved, and every
     attempt (in order): (the proof or None, attempts). ``sampled_ratio``: the sample's max of
     |dh_k/dt| / phi_k at the sampled level (:data:`TIGHT_SAMPLE`)."""
@@ -231,10 +264,12 @@ def proved_level(ts, P, K, phi, sampled_level: float, sampled_ratio: float = 0.0
     if sampled_ratio > TIGHT_SAMPLE:
         first = (0.8 / sampled_ratio) ** 2
         fractions = (first,) + tuple(f for f in LEVEL_FRACTIONS if f < first)
-    for frac in fractions:
-        if left <= 0:
+    for i, frac in enumerate(fractions):
+        budget = min(BOXES_PER_LEVEL, left - BOXES_KEPT * (len(fractions) - 1 - i))  # each later level keeps some
+        if budget <= 0:
             break
-        res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=min(BOXES_PER_LEVEL, left))
+        res = prove_rate(ts, P, K, phi, sampled_level * frac, max_boxes=max(budget, BOXES_KEPT),
+                         per_premise=per_premise)
         left -= res.boxes
         attempts.append(res)
         if res.status == "proved":

@@ -171,44 +171,48 @@ def _check_simplex(ts, X: np.ndarray, H: np.ndarray) -> None:
             "Lyapunov certificate needs h_k(x) >= 0 and sum_k h_k(x) = 1 everywhere on it")
 
 
-def _secants(ts, X: np.ndarray, xdot: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """|dh/dt| by secants of step delta: along the coordinates (dotted with x') and along the flow."""
+def _secants(of, X: np.ndarray, xdot: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """|d of(x)/dt| by secants of step delta: along the coordinates (dotted with x') and along the flow."""
     N, n = X.shape
     E = np.eye(n)[:, None, :] * delta[None, :, None]  # (n, N, n)
-    Hp = ts.memberships((X[None] + E).reshape(-1, n)).reshape(n, N, -1)
-    Hm = ts.memberships((X[None] - E).reshape(-1, n)).reshape(n, N, -1)
+    Hp = of((X[None] + E).reshape(-1, n)).reshape(n, N, -1)
+    Hm = of((X[None] - E).reshape(-1, n)).reshape(n, N, -1)
     coord = np.abs(np.einsum("sNk,Ns->Nk", (Hp - Hm) / (2 * delta[None, :, None]), xdot))
     speed = np.linalg.norm(xdot, axis=1)
     d = xdot * (delta / np.where(speed > 0, speed, 1.0))[:, None]
-    flow = np.abs(ts.memberships(X + d) - ts.memberships(X - d)) / (2 * delta[:, None]) * speed[:, None]
+    flow = np.abs(of(X + d) - of(X - d)) / (2 * delta[:, None]) * speed[:, None]
     return np.maximum(coord, flow)
 
 
 def membership_rates(ts, K: np.ndarray, X: np.ndarray, extent: np.ndarray,
-                     delta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                     delta: np.ndarray | None = None, of=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """|dh/dt| at the rows of X along the TS closed loop: (tiny-step estimate, secant estimate, h(X)).
 
     The tiny step is (dh/dx by central differences of step 1e-6 ``extent``)
     times x'; the secants (step ``delta`` per point, zeros when None) are
     those of the module notes. ``K`` is the law: PDC gains (rules or 1, m, n) or a non-PDC law
-    (:func:`.laws.loop_velocity`).
+    (:func:`.laws.loop_velocity`). ``of``: the functions whose rates are estimated (default the
+    memberships; the premise weights for rate bounds per premise, :mod:`.premise_rates`), then
+    returned in place of h(X).
     """
+    of = ts.memberships if of is None else of
     N, n = X.shape
     step = 1e-6 * np.maximum(extent, 1e-12)
     E = np.eye(n) * step[:, None]
     Xp = (X[None, :, :] + E[:, None, :]).reshape(-1, n)
     Xm = (X[None, :, :] - E[:, None, :]).reshape(-1, n)
-    J = (ts.memberships(Xp) - ts.memberships(Xm)).reshape(n, N, -1) / (2 * step[:, None, None])  # (n, N, r)
+    J = (of(Xp) - of(Xm)).reshape(n, N, -1) / (2 * step[:, None, None])  # (n, N, r)
     h, xdot = loop_velocity(ts, K, X)
     tiny = np.abs(np.einsum("sNk,Ns->Nk", J, xdot))
-    secant = np.zeros_like(tiny) if delta is None else _secants(ts, X, xdot, delta)
-    return tiny, secant, h
+    secant = np.zeros_like(tiny) if delta is None else _secants(of, X, xdot, delta)
+    return tiny, secant, (h if of is ts.memberships else of(X))
 
 
-def _check_at(ts, P, K, phi, c, rays=None, radii=None) -> dict:
+def _check_at(ts, P, K, phi, c, rays=None, radii=None, of=None) -> dict:
     X, delta = sample_level_set(ts, P, c, rays=rays, radii=radii)
-    tiny, secant, h = membership_rates(ts, K, X, level_extent(P, c), delta)
-    _check_simplex(ts, X, h)
+    tiny, secant, h = membership_rates(ts, K, X, level_extent(P, c), delta, of)
+    if of is None:
+        _check_simplex(ts, X, h)
     rates = np.maximum(tiny, secant)
     ratio = rates / phi[None, :]
     idx = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
@@ -235,19 +239,19 @@ def sample_warnings(lv: dict) -> list:
     return out
 
 
-def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30, coarse: bool = False) -> dict:
+def rate_level(ts, P, K, phi, c_region: float, *, steps: int = 30, coarse: bool = False, of=None) -> dict:
     """The largest c <= c_region (found by quartering, then bisection on log c to 1%) whose sample keeps
     |dh_k/dt| <= phi_k; ``ok`` False with the worst rule, point and rate when none down to c_region 1e-12 does.
 
     ``coarse``: a sample a quarter as dense (rays and radii halved), when the level only guides a proof of the
-    rate bound (:mod:`.rate_proof`) that decides.
+    rate bound (:mod:`.rate_proof`) that decides. ``of``: as :func:`membership_rates` (phi then bounds its rates).
     """
     n = fuzzy_matrix(P).hull.shape[1]
     rays = min(RAYS * 2 ** max(n - 2, 0), MAX_RAYS) // 2 if coarse else None
     radii = RADII // 2 if coarse and n > 1 else None
 
     def _check_level(ts, P, K, phi, c):  # noqa: F811 - the sample density fixed for this search
-        return _check_at(ts, P, K, phi, c, rays, radii)
+        return _check_at(ts, P, K, phi, c, rays, radii, of)
 
     first = _check_level(ts, P, K, phi, c_region)
     if first["ok"]:
