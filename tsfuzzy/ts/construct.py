@@ -11,6 +11,7 @@ from ..exceptions import ArgumentTypeError, ParameterError, RegionError
 from .lpv import QuasiLPV, check_region
 from .model import Rule, TSModel
 from .origin import ModelOrigin
+from .grid_premises import GridPremises
 from .premises import AffinePremises
 
 __all__ = ["sector_model", "local_model"]
@@ -202,7 +203,9 @@ def local_model(lpv: QuasiLPV, points: dict[str, Sequence[float]], membership: s
                 h[..., j] *= per[d][..., c]
         return h / np.sum(h, axis=-1, keepdims=True)
 
-    if membership == "triangular":
+    form = None
+    if membership == "triangular":  # the triangles' structure, for a proved rate bound (ts/grid_premises.py)
+        form = GridPremises(tuple(idx), tuple(names), tuple(grids), tuple(combos))
         # rules fire together only inside one cell of the grid
         pair_set: set[tuple[int, int]] = set()
         for i, a in enumerate(combos):
@@ -233,4 +236,4 @@ def local_model(lpv: QuasiLPV, points: dict[str, Sequence[float]], membership: s
                          "approximation_error": err,
                          "approximation_error_how": f"max over a {samples}-point grid per premise of "
                                                     "||A(theta(x)) - sum h_j A_j||_F / ||A(theta(x))||_F"},
-                   plant_lpv=lpv, origin=origin)
+                   plant_lpv=lpv, origin=origin, premise_form=form)

@@ -18,6 +18,7 @@ from .lpv import check_region
 from .memberships import MembershipCheck, check_memberships, check_rule_structure, membership_sample
 from .controllability import RuleDiagnosis, UncontrollableMode, pbh_uncontrollable
 from .origin import ModelOrigin
+from .grid_premises import GridPremises
 from .premises import AffinePremises
 from .uncertainty import ParameterBox
 
@@ -140,9 +141,10 @@ class TSModel:
         (k, i), premise i at parameter vertex k, has premise i; its
         membership is h_i(x) alpha_k with alpha unknown, and every rule of
         one premise shares the PDC gain K_i, so the law schedules on h only.
-    premise_form : AffinePremises or None
+    premise_form : AffinePremises, GridPremises or None
         The memberships as products of affine weights of scheduling
-        variables (:mod:`tsfuzzy.ts.premises`; set by :func:`~tsfuzzy.sector_model`,
+        variables (:mod:`tsfuzzy.ts.premises`; set by :func:`~tsfuzzy.sector_model`;
+        a local model's triangles on its grid, :mod:`tsfuzzy.ts.grid_premises`,
         checked against the memberships on their sample, then used as the
         model's memberships): with it, a fuzzy Lyapunov certificate proves its
         rate bound instead of sampling it.
@@ -160,7 +162,7 @@ class TSModel:
                  E=None, w_max=None, info: dict | None = None, plant_lpv=None, normalize: bool = False,
                  origin: ModelOrigin | None = None, dt: float | None = None,
                  structure_source: str | None = None, uncertainty: ParameterBox | None = None,
-                 premise_of: Sequence[int] | None = None, premise_form: AffinePremises | None = None):
+                 premise_of: Sequence[int] | None = None, premise_form: AffinePremises | GridPremises | None = None):
         if isinstance(rules, (str, bytes)) or not hasattr(rules, "__len__") or not rules:
             raise ShapeError(f"a TS model needs a non-empty sequence of rules, got {rules!r}")
         for j, rule in enumerate(rules):
@@ -244,9 +246,9 @@ class TSModel:
                                      "uncertainty box")
         if premise_form is not None:  # a record of the memberships' structure, checked, not trusted
             h = self._memberships  # as checked (and normalized, when asked)
-            if not isinstance(premise_form, AffinePremises) or h is None or premise_form.n_rules != r:
-                raise ParameterError(f"premise_form must be an AffinePremises with one vertex per rule ({r}), on a "
-                                     f"model with memberships; got {premise_form!r}")
+            if not isinstance(premise_form, (AffinePremises, GridPremises)) or h is None or premise_form.n_rules != r:
+                raise ParameterError(f"premise_form must be an AffinePremises (or a GridPremises) with one vertex per "
+                                     f"rule ({r}), on a model with memberships; got {premise_form!r}")
             premise_form.check_against(h, membership_sample(self.state_names, region)[0])
             # from here on the model's memberships ARE the structure: a proof about it is about the h the model,
             # its PDC law and its certificates evaluate (the callable agreed with it on the sample only)
@@ -277,7 +279,7 @@ class TSModel:
                       input_names=None, labels=None, E=None, w_max=None, exact: bool = False,
                       region=None, pairs=None, max_active=None, normalize: bool = False,
                       dt: float | None = None, uncertainty: ParameterBox | None = None,
-                      premise_form: AffinePremises | None = None) -> "TSModel":
+                      premise_form: AffinePremises | GridPremises | None = None) -> "TSModel":
         """Rules given directly: as matrices, as (A, B) pairs, or as ``control.StateSpace``.
 
         Parameters

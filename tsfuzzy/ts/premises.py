@@ -29,7 +29,9 @@ from typing import Callable
 import numpy as np
 
 from ..exceptions import ParameterError
+from .derivatives import gradient_enclosure
 from .expressions import StateExpression
+from .intervals import Interval
 
 __all__ = ["AffinePremises"]
 
@@ -131,6 +133,67 @@ class AffinePremises:
             for k, b in enumerate(v):
                 H[..., j] *= W[..., k] if b else 1.0 - W[..., k]
         return H
+
+    # --- enclosures on a box, for the rate proof (tsfuzzy/certificates/families/fuzzy_lyapunov/rate_proof.py) ---
+    def _weight_box(self, lo, hi) -> tuple[np.ndarray, np.ndarray, list]:
+        """Per premise the interval of w_k over the box, and theta_k's gradient enclosure there."""
+        p = len(self.functions)
+        w_lo, w_hi, grads = np.zeros(p), np.zeros(p), []
+        for k, (f, (tlo, thi)) in enumerate(zip(self.functions, self.bounds)):
+            value, grad = gradient_enclosure(f, lo, hi)
+            w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
+            w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
+            grads.append(grad)
+        return w_lo, w_hi, grads
+
+    def rate_bounds(self, lo, hi, flow: list, per_premise: bool = False) -> np.ndarray:
+        """Per rule, an upper bound of |dh_j/dt| over the box [lo, hi] where x' lies in the intervals ``flow``
+        (module notes); with ``per_premise``, of |dw_k/dt| per premise. Raises DomainError or
+        NotEnclosableError where theta has no enclosure on the box."""
+        w_lo, w_hi, grads = self._weight_box(lo, hi)
+        p = len(self.functions)
+        speed = np.zeros(p)
+        for k, (grad, (tlo, thi)) in enumerate(zip(grads, self.bounds)):
+            dtheta = Interval(0.0, 0.0)
+            for g, x in zip(grad, flow):
+                if g.lo != 0.0 or g.hi != 0.0:
+                    dtheta = dtheta + g * x
+            speed[k] = max(abs(dtheta.lo), abs(dtheta.hi)) / (thi - tlo) * (1 + 1e-12)
+        if per_premise:  # |dw_k/dt| <= |theta_k'| / (hi_k - lo_k) (the clip only lowers it)
+            return speed
+        bound = np.zeros(self.n_rules)
+        for j, v in enumerate(self.vertices):
+            top = np.where(np.asarray(v) == 1, w_hi, 1.0 - w_lo)  # the largest value of each factor on the box
+            for k in range(p):
+                others = np.prod(np.delete(top, k)) if p > 1 else 1.0
+                bound[j] += speed[k] * min(others, 1.0)
+        return bound * (1 + 1e-12)
+
+    def memberships_lower(self, lo, hi) -> np.ndarray:
+        """Per rule, a lower bound of h_j over the box (products of the weights' lower ends)."""
+        w_lo, w_hi, _ = self._weight_box(lo, hi)
+        h_lo = np.array([np.prod(np.where(np.asarray(v) == 1, w_lo, 1.0 - w_hi)) for v in self.vertices])
+        return h_lo * (1 - 1e-12)  # below the rounding of the products
+
+    def point_rates(self, x: np.ndarray, xdot: np.ndarray, per_premise: bool = False) -> np.ndarray:
+        """|dh_j/dt| (or |dw_k/dt|) at the point x moving at x', by the structure's formula (floats)."""
+        p = len(self.functions)
+        w = self.weights(x[None])[0]
+        dw = np.zeros(p)
+        for k, (f, (tlo, thi)) in enumerate(zip(self.functions, self.bounds)):
+            value, grad = gradient_enclosure(f, x, x)
+            theta = (value.lo + value.hi) / 2
+            if tlo < theta < thi:  # the clip is inactive: w_k' = theta_k' / (hi - lo)
+                dw[k] = sum((g.lo + g.hi) / 2 * xs for g, xs in zip(grad, xdot)) / (thi - tlo)
+        if per_premise:
+            return np.abs(dw)
+        rates = np.zeros(self.n_rules)
+        for j, v in enumerate(self.vertices):
+            factors = np.where(np.asarray(v) == 1, w, 1.0 - w)
+            signs = np.where(np.asarray(v) == 1, 1.0, -1.0)
+            rates[j] = abs(sum(signs[k] * dw[k] * (np.prod(np.delete(factors, k)) if p > 1 else 1.0)
+                               for k in range(p)))
+        return rates
 
     def check_against(self, memberships: Callable, X: np.ndarray, what: str = "the model's memberships") -> None:
         """Raise ParameterError unless this structure gives ``memberships`` at the rows of X (to 1e-9)."""

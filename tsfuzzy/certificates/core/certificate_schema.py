@@ -39,10 +39,16 @@ _REQUESTED = {"requested": _NUMBER, "achieved": _NUMBER}
 #: the rate bound of a fuzzy Lyapunov certificate, when proved (fuzzy_lyapunov/rate_proof.py); absent when sampled
 _RATE_PROOF = {"rate_proof": _strict({"status": {"enum": ["proved"]}, "bound": _VECTOR,
                                       "boxes": {"type": "integer", "minimum": 1}, "method": {"type": "string"}}),
-               "premises": _strict({"names": _NAMES, "expressions": {"type": "array", "items": {"type": [
-                   "string", "null"]}}, "bounds": _MATRIX, "vertices": {"type": "array", "items": _INTEGERS}},
-                   "the memberships h_j = prod_k w_k^(v_jk)(theta_k(x)), theta_k a formula in the states (null: a "
-                   "Python callable), w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1) (ts/premises.py)"),
+               "premises": {"anyOf": [
+                   _strict({"names": _NAMES, "expressions": {"type": "array", "items": {"type": ["string", "null"]}},
+                            "bounds": _MATRIX, "vertices": {"type": "array", "items": _INTEGERS}},
+                           "the memberships h_j = prod_k w_k^(v_jk)(theta_k(x)), theta_k a formula in the states "
+                           "(null: a Python callable), w_k^1 = clip((theta_k - lo_k) / (hi_k - lo_k), 0, 1) "
+                           "(ts/premises.py)"),
+                   _strict({"kind": {"enum": ["grid"]}, "names": _NAMES, "states": _INTEGERS, "grids": _MATRIX,
+                            "combos": {"type": "array", "items": _INTEGERS}},
+                           "a local model's memberships: products of 1-D triangles on each axis's grid, one rule per "
+                           "grid point (ts/grid_premises.py)")]},
                "rate_of": {"enum": ["premises"], "description": "membership_rate bounds |dw_k/dt| per premise weight "
                            "(in the order of premises/names), not |dh_k/dt| per rule (premise_rates.py)"}}
 

@@ -211,15 +211,16 @@ def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> li
     what = f"{_KEY}/rate_proof: the bound |dh_k/dt| <= phi_k proved on Omega_c"
     if not isinstance(record, dict):
         return rows + [Uncovered(f"{what} (the file holds no structure of the memberships to prove it from)")]
-    if any(t is None for t in record.get("expressions", [None])):
+    if record.get("kind") != "grid" and any(t is None for t in record.get("expressions", [None])):
         return rows + [Uncovered(f"{what} (the memberships' scheduling variables were Python callables, which a "
                                  "file does not hold; write them as formulas, StateExpression, to have it re-checked)")]
     from ....ts.model import TSModel
+    from ....ts.grid_premises import GridPremises
     from ....ts.premises import AffinePremises
     from .rate_proof import MAX_BOXES, prove_rate
 
     try:
-        form = AffinePremises.from_record(record, cert.state_names)
+        form = (GridPremises if record.get("kind") == "grid" else AffinePremises).from_record(record, cert.state_names)
         ts = TSModel.from_matrices(list(data.A), list(data.B), form.memberships, state_names=cert.state_names,
                                    input_names=_evidence(cert).input_names, region=dict(cert.region or {}),
                                    premise_form=form)

@@ -44,8 +44,10 @@ def premise_rates(ts, membership_rate: dict) -> tuple[np.ndarray, np.ndarray]:
         The model records no premise structure, a name is not one of its premises (or one is missing), or a
         bound is not a finite number > 0.
     """
+    from ....ts.premises import AffinePremises
+
     form = getattr(ts, "premise_form", None)
-    if form is None:
+    if not isinstance(form, AffinePremises):
         raise ParameterError(f"membership_rate={membership_rate!r} bounds the rates of premises, but this model records "
                              "no premise structure (ts.premise_form; sector_model and the literature models set it): "
                              "give one bound per rule instead")

@@ -45,7 +45,6 @@ import numpy as np
 
 from ....exceptions import NotEnclosableError
 from ....lmi.simplex_polynomial import FuzzyMatrix
-from ....ts.derivatives import gradient_enclosure
 from ....ts.intervals import DomainError, Interval
 from .laws import NonPDCLaw, flow_enclosure, loop_velocity
 from .region import level_extent, lyapunov_value_at
@@ -107,69 +106,26 @@ def _quadratic_lower(P: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
 
 def _interval_rate(form, flow, lo, hi, per_premise: bool = False) -> np.ndarray:
     """Per rule, an upper bound of |dh_j/dt| over the box (module notes, steps 2-3); ``flow(lo, hi)`` encloses x'
-    there (:func:`.laws.flow_enclosure`)."""
+    there (:func:`.laws.flow_enclosure`); the structure's own formula (``form.rate_bounds``)."""
     flo, fhi = flow(lo, hi)
-    flow = [Interval(float(a), float(b)) for a, b in zip(flo, fhi)]
-    p = len(form.functions)
-    speed, w_lo, w_hi = np.zeros(p), np.zeros(p), np.zeros(p)
-    for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
-        value, grad = gradient_enclosure(f, lo, hi)
-        dtheta = Interval(0.0, 0.0)
-        for g, x in zip(grad, flow):
-            if g.lo != 0.0 or g.hi != 0.0:
-                dtheta = dtheta + g * x
-        speed[k] = max(abs(dtheta.lo), abs(dtheta.hi)) / (thi - tlo) * (1 + 1e-12)
-        w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
-        w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
-    if per_premise:  # |dw_k/dt| <= |theta_k'| / (hi_k - lo_k) (the clip only lowers it)
-        return speed
-    bound = np.zeros(form.n_rules)
-    for j, v in enumerate(form.vertices):
-        top = np.where(np.asarray(v) == 1, w_hi, 1.0 - w_lo)  # the largest value of each factor on the box
-        for k in range(p):
-            others = np.prod(np.delete(top, k)) if p > 1 else 1.0
-            bound[j] += speed[k] * min(others, 1.0)
-    return bound * (1 + 1e-12)
+    return form.rate_bounds(lo, hi, [Interval(float(a), float(b)) for a, b in zip(flo, fhi)], per_premise)
 
 
 def _value_lower(form, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     """A lower bound of V = sum_j h_j(x) x^T P_j x over the box, from q_j <= x^T P_j x there and the memberships'
-    lower ends h_lo (products of the weights' intervals): V >= sum_j h_lo_j q_j + (1 - sum_j h_lo_j) min_j q_j
-    (the rest of the simplex's mass on the smallest q). -inf where theta has no enclosure on the box."""
-    w_lo, w_hi = np.zeros(len(form.functions)), np.zeros(len(form.functions))
+    lower ends h_lo (``form.memberships_lower``): V >= sum_j h_lo_j q_j + (1 - sum_j h_lo_j) min_j q_j
+    (the rest of the simplex's mass on the smallest q). -inf where h has no enclosure on the box."""
     try:
-        for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
-            value, _ = gradient_enclosure(f, lo, hi)
-            w_lo[k] = np.clip((value.lo - tlo) / (thi - tlo), 0.0, 1.0)
-            w_hi[k] = np.clip((value.hi - tlo) / (thi - tlo), 0.0, 1.0)
+        h_lo = form.memberships_lower(lo, hi)
     except (DomainError, NotEnclosableError, TypeError):
         return -np.inf
-    h_lo = np.array([np.prod(np.where(np.asarray(v) == 1, w_lo, 1.0 - w_hi)) for v in form.vertices])
-    h_lo = h_lo * (1 - 1e-12)  # below the rounding of the products
     rest = max(0.0, 1.0 - float(h_lo.sum()))
     return float(h_lo @ q + rest * q.min()) - 1e-12 * float(np.abs(q).max())
 
 
 def _point_rate(ts, form, K, x: np.ndarray, per_premise: bool = False) -> np.ndarray:
     """|dh_j/dt| at the point x along the TS closed loop, by the structure's formula (floats)."""
-    xdot = loop_velocity(ts, K, x[None])[1][0]
-    p = len(form.functions)
-    w = form.weights(x[None])[0]
-    dw = np.zeros(p)
-    for k, (f, (tlo, thi)) in enumerate(zip(form.functions, form.bounds)):
-        value, grad = gradient_enclosure(f, x, x)
-        theta = (value.lo + value.hi) / 2
-        if tlo < theta < thi:  # the clip is inactive: w_k' = theta_k' / (hi - lo)
-            dw[k] = sum((g.lo + g.hi) / 2 * xs for g, xs in zip(grad, xdot)) / (thi - tlo)
-    if per_premise:
-        return np.abs(dw)
-    rates = np.zeros(form.n_rules)
-    for j, v in enumerate(form.vertices):
-        factors = np.where(np.asarray(v) == 1, w, 1.0 - w)
-        signs = np.where(np.asarray(v) == 1, 1.0, -1.0)
-        rates[j] = abs(sum(signs[k] * dw[k] * (np.prod(np.delete(factors, k)) if p > 1 else 1.0)
-                           for k in range(p)))
-    return rates
+    return form.point_rates(x, loop_velocity(ts, K, x[None])[1][0], per_premise)
 
 
 def prove_rate(ts, P, K, phi, level: float, *, max_boxes: int = MAX_BOXES, per_premise: bool = False) -> RateProof:
