@@ -177,3 +177,37 @@ def test_a_conditional_file_states_its_premise():
     doc = json.loads(cert.to_json())
     doc["status"] = "certified"  # claiming the rate bound proved, with no proof in the file
     assert verify(doc)[0] == 1
+
+
+# --- found by an adversarial review of the re-check ----------------------------------------------------------
+def test_a_file_whose_rule_structure_drops_pairs_its_memberships_fire_fails():
+    """pairs [] and max_active 1 would leave only the Q_kkk conditions; the memberships of the file's premises
+    (sin x1: both rules fire everywhere) fire the pair, so the file claims more than its LMIs show."""
+    doc = json.loads(tsf.certify(thw2003_model(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=2.0).to_json())
+    bad = copy.deepcopy(doc)
+    for where in (bad["evidence"], bad["model"]):
+        where["pairs"], where["max_active"] = [], 1
+    bad["conditions"] = [c for c in bad["conditions"] if "+" not in c["lmi"]]
+    code, res = verify(bad)
+    assert code == 1 and "rule structure" in res.failing, res.message
+
+
+def test_a_polynomial_file_must_hold_every_monomial():
+    from tsfuzzy.exceptions import CertificateFileError
+
+    cert = tsf.certify(thw2003_model(), np.zeros((1, 2)), lyapunov="fuzzy", membership_rate=2.0, lyapunov_degree=2,
+                       relaxation="polya", degree=0)
+    doc = json.loads(cert.to_json())
+    assert verify(doc)[0] == 0
+    fl = doc["bounds"]["fuzzy_lyapunov"]
+    keep = [k for k, e in enumerate(fl["exponents"]) if e != [1, 1]]  # h1 h2 left out: the hull no longer holds P(h)
+    fl["exponents"] = [fl["exponents"][k] for k in keep]
+    fl["P_k"] = [fl["P_k"][k] for k in keep]
+    with pytest.raises(CertificateFileError, match="monomials"):
+        recheck_file(json.dumps(doc))
+
+
+@pytest.mark.parametrize("text", ["-" * 1990 + "x1", "1" * 400 + " * x1"])
+def test_a_formula_that_would_overflow_or_recurse_is_refused(text):
+    with pytest.raises(ParameterError):
+        StateExpression(text, ("x1", "x2"))

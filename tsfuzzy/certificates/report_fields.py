@@ -250,8 +250,9 @@ def recheck_report_fields(doc: dict, cert: Certificate, main: FileRecheck) -> Fi
     notes += tuple(f"{'/'.join(path)}: {why}" for path, why in SUB_RECORDS.items() if _holds(doc, path))
     if cert.conditional and cert.verified:
         notes += ("status: conditionally certified: the rate bound |dh_k/dt| <= phi_k on the level set is the "
-                  "file's premise (sampled when the certificate was made, not proved); the LMIs and the level set "
-                  "are re-checked under it",)
+                  "file's premise (sampled when the certificate was made, not proved), and so are the rule pairs "
+                  "that fire together (evidence/pairs: the memberships are not in the file); the LMIs and the level "
+                  "set are re-checked under them",)
     out = finish(cert, main.lmis, rows, tuple(unchecked), notes)
     if not main.rows and main.supported:  # the file records no certificate: that verdict stands first
         return FileRecheck(False, main.kind, main.lmis, out.rows, out.failing, main.message + (

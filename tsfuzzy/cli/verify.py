@@ -64,7 +64,8 @@ def run_verify(args) -> int:
     except CertificateFileError as exc:
         print(f"tsfuzzy: error: {path}: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    except (KeyError, IndexError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
+    except (KeyError, IndexError, TypeError, ValueError, OverflowError, RecursionError,
+            np.linalg.LinAlgError) as exc:
         # a file that passes the schema but whose fields do not fit together (e.g. relabelled from another
         # kind of certificate): malformed, not an internal error
         print(f"tsfuzzy: error: {path}: the file's fields do not fit together ({type(exc).__name__}: {exc})",

@@ -57,7 +57,12 @@ def _bad(text: str, node: ast.AST, why: str, index: dict[str, int]) -> Parameter
 def _compile(text: str, node: ast.AST, index: dict[str, int]) -> Callable[[Any], Any]:
     """The function x -> value of one node (recursively), states read as ``x[..., k]``."""
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-        value = float(node.value)
+        try:
+            value = float(node.value)
+        except OverflowError:
+            raise _bad(text, node, "is too large a number", index) from None
+        if not math.isfinite(value):
+            raise _bad(text, node, "is not a finite number", index)
         return lambda x: value
     if isinstance(node, ast.Name):
         if node.id in index:
@@ -136,7 +141,10 @@ class StateExpression:
             raise ParameterError(f"the expression {self.text[:60]!r}... cannot be parsed ({type(exc).__name__})") \
                 from None
         index = {s: k for k, s in enumerate(names)}
-        func = _compile(self.text.strip(), tree.body, index)
+        try:
+            func = _compile(self.text.strip(), tree.body, index)
+        except RecursionError:
+            raise ParameterError(f"the expression {self.text[:60]!r}... is nested too deeply") from None
         object.__setattr__(self, "state_names", names)
         object.__setattr__(self, "_func", func)
         object.__setattr__(self, "_depends", tuple(s for s in names if s in _names(tree.body)))

@@ -42,7 +42,9 @@ from ...core.file_data import BOUND_SLACK, CLAIM_SLACK, RecheckRow, Uncovered, a
 from ...core.verify import definiteness_margin, rounding_error
 from .lmis import FuzzySolution, rate_vertices, recheck_fuzzy
 from .non_pdc import InverseFuzzyMatrix, NonPDCSolution, recheck_non_pdc, upper_margin
-from .polynomial import PolynomialForm, PolynomialSolution, polya_terms, recheck_polynomial
+from .polynomial import (MAX_CONDITIONS, PolynomialForm, PolynomialSolution, condition_count, exponents_of,
+                         polya_terms, recheck_polynomial)
+from .premise_rates import rate_points
 from .region import box_level, reach_level
 
 __all__ = ["fuzzy_file_rows"]
@@ -57,17 +59,27 @@ def _vector(key: str, value, size: int) -> np.ndarray:
     return v
 
 
-def _polynomial(rec: dict, r: int, n: int, pairs, max_active: int, K, phi) -> tuple[PolynomialSolution, list]:
+def _polynomial(rec: dict, r: int, n: int, pairs, max_active: int, K, phi, bits=None) -> tuple[PolynomialSolution,
+                                                                                                 list]:
     """The polynomial P(h) of the file, its solution record, and the row that its stored hull is its own."""
     try:
         form = PolynomialForm(int(rec["lyapunov_degree"]), int(rec["polya_degree"]))
     except (TsfuzzyError, TypeError, ValueError) as exc:
         raise bad(f"{_KEY}/lyapunov_degree", str(exc)) from None
-    exps = np.asarray(rec["exponents"], dtype=int)
-    if exps.ndim != 2 or exps.shape[1] != r or np.any(exps < 0) or np.any(exps.sum(axis=1) != form.degree) \
-            or len({tuple(e) for e in exps}) != exps.shape[0]:
-        raise bad(f"{_KEY}/exponents", f"must be distinct rows of {r} integers >= 0 summing to the degree "
-                                       f"{form.degree}")
+    try:
+        exps = np.asarray(rec["exponents"], dtype=int)
+    except (OverflowError, TypeError, ValueError):
+        raise bad(f"{_KEY}/exponents", "is not an array of small integers") from None
+    # every monomial of degree g that does not vanish on the memberships, once: a monomial left out would drop
+    # its (zero) coefficient from the hull, which then no longer holds P(h)
+    want = exponents_of(r, form, pairs, max_active)
+    if exps.ndim != 2 or sorted(map(tuple, exps.tolist())) != sorted(want):
+        raise bad(f"{_KEY}/exponents", f"must be the {len(want)} monomials of degree {form.degree} in {r} rules that "
+                                       "can be nonzero (each once)")
+    vertices = rate_points(phi, bits)
+    if condition_count(r, form, 1 if K.shape[0] == 1 else 2, len(vertices)) > MAX_CONDITIONS:
+        raise bad(f"{_KEY}/lyapunov_degree", f"with Pólya degree {form.polya} gives more than {MAX_CONDITIONS} "
+                                             "coefficient LMIs (the most tsfuzzy builds)")
     C = matrix(f"{_KEY}/P_k", rec["P_k"], (exps.shape[0], n, n))
     C = (C + np.swapaxes(C, 1, 2)) / 2
     P = {tuple(int(x) for x in a): X for a, X in zip(exps, C)}
@@ -108,6 +120,11 @@ def _non_pdc(cert: Certificate, data, rec: dict, phi, prob: dict, d) -> tuple[No
     F = np.asarray(rec["F_j"], dtype=float)
     F = matrix(f"{_KEY}/F_j", rec["F_j"], (F.shape[0] if F.ndim == 3 and F.shape[0] in (1, r) else r, m, n))
     X_hi = matrix(f"{_KEY}/X_hi", rec["X_hi"], (n, n))
+    polya = rec["polya_degree"]
+    if isinstance(polya, bool) or not isinstance(polya, int) or not 0 <= polya <= 30 or \
+            len(rate_points(phi, prob.get("premise_bits"))) * sp.term_count(2 + polya, r) > MAX_CONDITIONS:
+        raise bad(f"{_KEY}/polya_degree", f"{polya!r} must be an integer in 0..30 whose conditions number at most "
+                                          f"{MAX_CONDITIONS} (the most tsfuzzy builds)")
     mu = None if cert.input_bound is None else float(cert.input_bound["requested"])
     if mu is not None and not (np.isfinite(mu) and mu > 0):
         raise bad("input_bound/requested", f"{mu!r} must be a number > 0")
@@ -144,7 +161,7 @@ def _lmi_rows(cert: Certificate, data, rec: dict, phi, bits=None) -> tuple[tuple
         raise bad("input_bound", "a PDC fuzzy Lyapunov certificate states no input bound (only law='non-pdc' "
                                  "imposes one)")
     if "exponents" in rec:
-        poly, rows = _polynomial(rec, r, n, prob["pairs"], prob["max_active"], data.K, phi)
+        poly, rows = _polynomial(rec, r, n, prob["pairs"], prob["max_active"], data.K, phi, bits)
         if poly.M is not None and poly.N is not None:
             from .polynomial_synthesis import recheck_finsler
 
@@ -196,36 +213,60 @@ def _level_rows(cert: Certificate, data, rec: dict, fm) -> tuple[float, list]:
     return c, rows + extent_rows(cert, np.linalg.inv(data.P))
 
 
-def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> list:
-    """The rate bound (module notes, step 3)."""
-    proof = rec.get("rate_proof")
-    if cert.status != "certified":
-        return [RecheckRow.check("a conditional certificate states no rate proof", proof is None)]
-    if not isinstance(proof, dict):
-        return [RecheckRow.check("a 'certified' fuzzy Lyapunov file holds the proof of its rate bound", False)]
-    stated = matrix(f"{_KEY}/rate_proof/bound", proof["bound"], phi.shape)
-    boxes = int(proof["boxes"])
-    rows = [RecheckRow(f"the stated proved rate bound {np.array2string(stated, precision=4)} <= phi",
-                       float(np.min(1.0 - stated / phi)), 0.0)]
-    record = rec.get("premises")
-    what = f"{_KEY}/rate_proof: the bound |dh_k/dt| <= phi_k proved on Omega_c"
+def _premise_model(cert: Certificate, data, record):
+    """The TS model of the file's rules with the memberships of its premises record, or None when the record
+    is absent or holds Python callables (no formula)."""
     if not isinstance(record, dict):
-        return rows + [Uncovered(f"{what} (the file holds no structure of the memberships to prove it from)")]
+        return None
     if record.get("kind") != "grid" and any(t is None for t in record.get("expressions", [None])):
-        return rows + [Uncovered(f"{what} (the memberships' scheduling variables were Python callables, which a "
-                                 "file does not hold; write them as formulas, StateExpression, to have it re-checked)")]
-    from ....ts.model import TSModel
+        return None
     from ....ts.grid_premises import GridPremises
+    from ....ts.model import TSModel
     from ....ts.premises import AffinePremises
-    from .rate_proof import MAX_BOXES, prove_rate
 
     try:
         form = (GridPremises if record.get("kind") == "grid" else AffinePremises).from_record(record, cert.state_names)
-        ts = TSModel.from_matrices(list(data.A), list(data.B), form.memberships, state_names=cert.state_names,
-                                   input_names=_evidence(cert).input_names, region=dict(cert.region or {}),
-                                   premise_form=form)
-    except (TsfuzzyError, KeyError, TypeError, ValueError) as exc:
+        return TSModel.from_matrices(list(data.A), list(data.B), form.memberships, state_names=cert.state_names,
+                                     input_names=_evidence(cert).input_names, region=dict(cert.region or {}),
+                                     premise_form=form)
+    except (TsfuzzyError, KeyError, TypeError, ValueError, OverflowError) as exc:
         raise bad(f"{_KEY}/premises", f"is not a structure of the memberships ({exc})") from None
+
+
+def _structure_row(cert: Certificate, ts) -> RecheckRow:
+    """The rule structure the LMIs were built for (evidence pairs, max_active) holds every pair that fires together
+    on the premises' memberships (found on their sample, as when the certificate was made): fewer pairs would
+    drop conditions."""
+    ev = _evidence(cert)
+    given = {tuple(sorted(map(int, p))) for p in ev.pairs}
+    fired = {tuple(sorted(map(int, p))) for p in ts.pairs}
+    return RecheckRow.check(f"the LMIs' rule structure (pairs {sorted(given)}, max_active {ev.max_active}) holds the "
+                            f"memberships' (pairs {sorted(fired)}, max_active {ts.max_active})",
+                            fired <= given and ts.max_active <= ev.max_active)
+
+
+def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> list:
+    """The rate bound (module notes, step 3), and the rule structure when the premises can be rebuilt."""
+    proof = rec.get("rate_proof")
+    record = rec.get("premises")
+    ts = _premise_model(cert, data, record)
+    head = [] if ts is None else [_structure_row(cert, ts)]
+    if cert.status != "certified":
+        return head + [RecheckRow.check("a conditional certificate states no rate proof", proof is None)]
+    if not isinstance(proof, dict):
+        return head + [RecheckRow.check("a 'certified' fuzzy Lyapunov file holds the proof of its rate bound", False)]
+    stated = matrix(f"{_KEY}/rate_proof/bound", proof["bound"], phi.shape)
+    boxes = int(proof["boxes"])
+    rows = head + [RecheckRow(f"the stated proved rate bound {np.array2string(stated, precision=4)} <= phi",
+                              float(np.min(1.0 - stated / phi)), 0.0)]
+    what = f"{_KEY}/rate_proof: the bound |dh_k/dt| <= phi_k proved on Omega_c"
+    if not isinstance(record, dict):
+        return rows + [Uncovered(f"{what} (the file holds no structure of the memberships to prove it from)")]
+    if ts is None:
+        return rows + [Uncovered(f"{what} (the memberships' scheduling variables were Python callables, which a "
+                                 "file does not hold; write them as formulas, StateExpression, to have it re-checked)")]
+    from .rate_proof import MAX_BOXES, prove_rate
+
     again = prove_rate(ts, fm, law, phi, c, max_boxes=min(max(boxes, 1), MAX_BOXES),
                        per_premise=rec.get("rate_of") == "premises")
     rows.append(RecheckRow.check(f"the rate bound proved again from the file's premises ({again.status}: "

@@ -169,14 +169,15 @@ def exponents_of(r: int, form: PolynomialForm, pairs, max_active: int) -> list[t
     return sorted(keep, reverse=True)
 
 
-def _count(r: int, form: PolynomialForm, q: int, nvert: int) -> int:
+def condition_count(r: int, form: PolynomialForm, q: int, nvert: int) -> int:
+    """The number of coefficient LMIs of the conditions (every vertex's V' coefficients and the hull)."""
     return nvert * sp.term_count(form.degree + q + form.polya, r) + sp.term_count(form.degree + form.polya, r)
 
 
 def check_size(prob: dict, form: PolynomialForm, nvert: int) -> None:
     """Refuse a problem of more than :data:`MAX_CONDITIONS` coefficient LMIs (ParameterError)."""
     q = 1 if prob["K"].shape[0] == 1 else 2
-    count = _count(prob["r"], form, q, nvert)
+    count = condition_count(prob["r"], form, q, nvert)
     if count > MAX_CONDITIONS:
         raise ParameterError(
             f"lyapunov_degree={form.degree} with Pólya degree {form.polya} on {prob['r']} rules and {nvert} rate "

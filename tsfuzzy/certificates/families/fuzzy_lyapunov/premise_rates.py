@@ -125,6 +125,7 @@ def rate_term(P: dict, v, degree: int, bits=None, magnitude: bool = False) -> di
                 sign = 1.0 if magnitude or bits[j, k] else -1.0
                 parts.append(sp.scaled(sp.product(m, derivs[j], lambda a, b: a * b), sign * float(v[k])))
         base = g
+    parts = [q for q in parts if q]  # a derivative that vanishes (P without h_k) adds nothing
     if not parts:
         return {}
     if degree < base:
