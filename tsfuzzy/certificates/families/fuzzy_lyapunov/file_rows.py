@@ -239,10 +239,11 @@ def _structure_row(cert: Certificate, ts) -> RecheckRow:
     drop conditions."""
     ev = _evidence(cert)
     given = {tuple(sorted(map(int, p))) for p in ev.pairs}
-    fired = {tuple(sorted(map(int, p))) for p in ts.pairs}
+    check = ts.membership_check
+    fired = {tuple(sorted(map(int, p))) for p in check.fired_pairs}
     return RecheckRow.check(f"the LMIs' rule structure (pairs {sorted(given)}, max_active {ev.max_active}) holds the "
-                            f"memberships' (pairs {sorted(fired)}, max_active {ts.max_active})",
-                            fired <= given and ts.max_active <= ev.max_active)
+                            f"pairs the memberships fire on their sample ({sorted(fired)}, at most {check.most_active} "
+                            "rules at once)", fired <= given and check.most_active <= ev.max_active)
 
 
 def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> list:
