@@ -25,11 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import product
-from typing import Callable
-
 import numpy as np
 
 from ..exceptions import ParameterError
+from .premises import PremiseStructure
 
 __all__ = ["GridPremises"]
 
@@ -48,7 +47,7 @@ def _triangles(z: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class GridPremises:
+class GridPremises(PremiseStructure):
     """h_j(x) = prod_d mu_(c_jd)(x_(k_d)) on a product grid (module notes).
 
     Attributes
@@ -176,11 +175,3 @@ class GridPremises:
                 total += dmu[d][c] * others
             rates[j] = abs(total)
         return rates
-
-    def check_against(self, memberships: Callable, X: np.ndarray, what: str = "the model's memberships") -> None:
-        """Raise ParameterError unless this structure gives ``memberships`` at the rows of X (to 1e-9)."""
-        got = np.asarray(memberships(X), dtype=float)
-        want = self.memberships(X)
-        if got.shape != want.shape or not np.allclose(got, want, rtol=0.0, atol=1e-9):
-            err = np.inf if got.shape != want.shape else float(np.max(np.abs(got - want)))
-            raise ParameterError(f"the grid structure recorded does not give {what}: they differ by {err:.3g}")

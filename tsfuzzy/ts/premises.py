@@ -33,11 +33,29 @@ from .derivatives import gradient_enclosure
 from .expressions import StateExpression
 from .intervals import Interval
 
-__all__ = ["AffinePremises"]
+__all__ = ["AffinePremises", "PremiseStructure"]
+
+
+class PremiseStructure:
+    """What every record of the memberships' structure shares (:class:`AffinePremises`,
+    :class:`~tsfuzzy.ts.grid_premises.GridPremises`): it gives the memberships, checked against the model's."""
+
+    def memberships(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - each structure defines it
+        raise NotImplementedError
+
+    def check_against(self, memberships: Callable, X: np.ndarray, what: str = "the model's memberships") -> None:
+        """Raise ParameterError unless this structure gives ``memberships`` at the rows of X (to 1e-9)."""
+        got = np.asarray(memberships(X), dtype=float)
+        want = self.memberships(X)
+        if got.shape != want.shape or not np.allclose(got, want, rtol=0.0, atol=1e-9):
+            err = np.inf if got.shape != want.shape else float(np.max(np.abs(got - want)))
+            raise ParameterError(f"the premise structure recorded does not give {what}: they differ by {err:.3g} on "
+                                 f"the membership sample ({X.shape[0]} points); build the model without it (its "
+                                 "fuzzy Lyapunov certificates then stay conditional) or record the structure right")
 
 
 @dataclass(frozen=True, eq=False)
-class AffinePremises:
+class AffinePremises(PremiseStructure):
     """h_j(x) = prod_k w_k^(v_jk)(theta_k(x)) (module notes).
 
     Attributes
@@ -195,12 +213,3 @@ class AffinePremises:
                                for k in range(p)))
         return rates
 
-    def check_against(self, memberships: Callable, X: np.ndarray, what: str = "the model's memberships") -> None:
-        """Raise ParameterError unless this structure gives ``memberships`` at the rows of X (to 1e-9)."""
-        got = np.asarray(memberships(X), dtype=float)
-        want = self.memberships(X)
-        if got.shape != want.shape or not np.allclose(got, want, rtol=0.0, atol=1e-9):
-            err = np.inf if got.shape != want.shape else float(np.max(np.abs(got - want)))
-            raise ParameterError(f"the premise structure recorded does not give {what}: they differ by {err:.3g} on "
-                                 f"the membership sample ({X.shape[0]} points); build the model without it (its "
-                                 "fuzzy Lyapunov certificates then stay conditional) or record the structure right")
