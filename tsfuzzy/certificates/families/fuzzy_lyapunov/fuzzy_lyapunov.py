@@ -98,11 +98,12 @@ from ...core.certificate import CONDITIONAL, Certificate
 from ...core.evidence import Evidence, names_and_units
 from .build import max_rate, search
 from .lmis import FuzzySolution, check_fuzzy_model, check_membership_rate, fuzzy_blocks, recheck_fuzzy
-from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
-from .premise_rates import premise_rates
 from .non_pdc import LAWS, NonPDCSolution, search_non_pdc
 from .non_pdc import REFERENCE as NON_PDC_REFERENCE
+from .polynomial import REFERENCE as POLYNOMIAL_REFERENCE
 from .polynomial import PolynomialForm, PolynomialSolution, rate_vertices, search_polynomial
+from .options import input_bound_of, law_degree, polynomial_form, rate_term_of
+from .premise_rates import premise_rates
 
 __all__ = ["FuzzySolution", "check_membership_rate", "check_fuzzy_model", "recheck_fuzzy", "fuzzy_blocks",
            "fuzzy_certificate", "certify_fuzzy", "synthesize_fuzzy", "REFERENCE", "KIND"]
@@ -363,89 +364,6 @@ def _certified(ts, base: dict, res: dict, sol, rg: dict, rate_max, prob: dict) -
     return replace(cert, reasons=cert.reasons + tuple(caveats(ts, cert)))
 
 
-def _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis: bool):
-    """The :class:`PolynomialForm` asked for, or None for the published conditions (lyapunov_degree=None)."""
-    from ....exceptions import ParameterError
-
-    rel = relaxation.lower() if isinstance(relaxation, str) else relaxation
-    if lyapunov_degree is None:
-        if rel == "polya":
-            raise ParameterError("relaxation='polya' with lyapunov='fuzzy' is the Pólya degree of the polynomial "
-                                 "conditions: give lyapunov_degree=g too (g = 1: P(h) = sum_k h_k P_k)")
-        return None
-    if rel not in ("wtg1996", "polya"):
-        raise ParameterError(f"with lyapunov='fuzzy' the relaxation is 'wtg1996' (the default: Pólya degree 0) or "
-                             f"'polya' with degree=d; got {relaxation!r}")
-    if rel != "polya" and degree != 1:
-        raise ParameterError(f"degree={degree!r} applies to relaxation='polya' only (the Pólya degree d); "
-                             "leave it at 1, or set relaxation='polya'")
-    return PolynomialForm(lyapunov_degree, degree if rel == "polya" else 0)
-
-
-#: rate_term="auto" takes the vertex form up to this many vertices of the rate polytope (its LMIs are that
-#: many times the slack form's), the slack form beyond
-AUTO_VERTICES = 16
-
-
-def _rate_term(ts, rate_term, phi, form) -> str:
-    """"vertices" or "slack" (see :func:`.lmis.rate_terms`) for the option ``rate_term``."""
-    from ....exceptions import ParameterError
-
-    from ...._validation import check_choice
-    from .lmis import RATE_TERMS
-
-    choice = check_choice("rate_term", rate_term, RATE_TERMS, normalize=str.lower)
-    if form is not None:
-        if choice == "slack":
-            raise ParameterError('rate_term="slack" has no polynomial form: lyapunov_degree=g checks the rate term '
-                                 'at its vertices; leave rate_term at "auto"')
-        return "vertices"
-    if choice != "auto":
-        return choice
-    rates = np.ones(ts.n_rules) if isinstance(phi, str) else phi
-    return "vertices" if len(rate_vertices(rates)) <= AUTO_VERTICES else "slack"
-
-
-def _law(law: str, synthesis: bool, form, rate_term: str, relaxation, degree) -> int | None:
-    """The Pólya degree of the non-PDC conditions (``law="non-pdc"``), or None for the PDC law."""
-    from ...._validation import check_choice
-    from ....exceptions import ParameterError
-
-    choice = check_choice("law", law, LAWS, normalize=str.lower)
-    if choice == "pdc":
-        return None
-    if not synthesis:
-        raise ParameterError("law='non-pdc' designs F_j and X_k with synthesize(..., lyapunov='fuzzy', "
-                             "law='non-pdc'); certify takes PDC gains")
-    if form is not None:
-        raise ParameterError("law='non-pdc' takes X(h) = sum_k h_k X_k (degree 1): leave lyapunov_degree out (the "
-                             "Pólya degree of its double sum is relaxation='polya', degree=d)")
-    if str(rate_term).lower() == "slack":
-        raise ParameterError('law=\'non-pdc\' checks the rate term at its vertices: leave rate_term at "auto"')
-    rel = relaxation.lower() if isinstance(relaxation, str) else relaxation
-    if rel not in ("wtg1996", "polya"):
-        raise ParameterError(f"with law='non-pdc' the relaxation is 'wtg1996' (the default: Pólya degree 0) or "
-                             f"'polya' with degree=d; got {relaxation!r}")
-    if rel != "polya" and degree != 1:
-        raise ParameterError(f"degree={degree!r} applies to relaxation='polya' only; leave it at 1")
-    from ...._validation import check_integer
-
-    return check_integer("degree", degree, minimum=0, maximum=30) if rel == "polya" else 0
-
-
-def _input_bound(input_bound, polya: int | None) -> float | None:
-    """mu of ``input_bound`` (every input |u_s| <= mu on the certified set), imposed by the non-PDC synthesis only."""
-    from ...._validation import check_real
-    from ....exceptions import ParameterError
-
-    if input_bound is None:
-        return None
-    if polya is None:
-        raise ParameterError(f"input_bound={input_bound!r} with lyapunov='fuzzy' is imposed by the non-PDC synthesis "
-                             "(law='non-pdc'); the PDC fuzzy Lyapunov conditions have no input-bound form")
-    return check_real("input_bound", input_bound, minimum=0.0, strict_minimum=True)
-
-
 def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABEL", tolerance: float = 1e-9,
                       scale: bool = True, lyapunov_degree: int | None = None, relaxation: str = "wtg1996",
                       degree: int = 1, rate_term: str = "auto", law: str = "pdc", input_bound: float | None = None):
@@ -459,15 +377,15 @@ def fuzzy_certificate(ts, gains=None, *, membership_rate, solver: str = "CLARABE
     per_premise = isinstance(membership_rate, dict)
     phi, bits = premise_rates(ts, membership_rate) if per_premise else (check_membership_rate(ts, membership_rate),
                                                                          None)
-    polya = _law(law, synthesis, lyapunov_degree, rate_term, relaxation, degree)
-    mu = _input_bound(input_bound, polya)
-    form = None if polya is not None else _polynomial_form(ts, lyapunov_degree, relaxation, degree, synthesis)
+    polya = law_degree(law, synthesis, lyapunov_degree, rate_term, relaxation, degree)
+    mu = input_bound_of(input_bound, polya)
+    form = None if polya is not None else polynomial_form(lyapunov_degree, relaxation, degree)
     if per_premise and form is None and polya is None:  # the published form's rate term is per rule
         if str(rate_term).lower() == "slack":
             raise ParameterError('rate_term="slack" bounds rates per rule; a bound per premise is checked at the '
                                  'corners of its box: leave rate_term at "auto"')
         form = PolynomialForm(1, 0)  # the same V = x^T (sum_k h_k P_k) x, in the polynomial conditions
-    term = "vertices" if polya is not None else _rate_term(ts, rate_term, phi, form)
+    term = "vertices" if polya is not None else rate_term_of(ts, rate_term, phi, form)
     args = check_arguments(ts, synthesis=synthesis, solver=solver, tolerance=tolerance, scale=scale)
     K = None if synthesis else check_gains(ts, gains)
     setup = setup_for(ts, K, "wtg1996", 1)
@@ -562,7 +480,7 @@ def certify_fuzzy(ts, gains, *, membership_rate, solver: str = "CLARABEL", toler
         How the published conditions take sum_k (dh_k/dt) P_k: at the
         vertices of its polytope (exact; never certifies less), or bounded by
         sum_k phi_k (P_k + R) with a slack R (fewer LMIs). "auto": the vertices
-        up to :data:`AUTO_VERTICES` of them (2 for two rules, 6 for three or
+        up to :data:`.options.AUTO_VERTICES` of them (2 for two rules, 6 for three or
         four, 70 for eight), the slack beyond.
     law : {"pdc", "non-pdc"}
         "pdc" here (gains given are PDC gains); "non-pdc" for
