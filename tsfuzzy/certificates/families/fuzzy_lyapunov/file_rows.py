@@ -225,7 +225,11 @@ def _premise_model(cert: Certificate, data, record):
     from ....ts.premises import AffinePremises
 
     try:
-        form = (GridPremises if record.get("kind") == "grid" else AffinePremises).from_record(record, cert.state_names)
+        form: GridPremises | AffinePremises
+        if record.get("kind") == "grid":
+            form = GridPremises.from_record(record, cert.state_names)
+        else:
+            form = AffinePremises.from_record(record, cert.state_names)
         return TSModel.from_matrices(list(data.A), list(data.B), form.memberships, state_names=cert.state_names,
                                      input_names=_evidence(cert).input_names, region=dict(cert.region or {}),
                                      premise_form=form)
