@@ -238,16 +238,22 @@ def _premise_model(cert: Certificate, data, record):
 
 
 def _structure_row(cert: Certificate, ts) -> RecheckRow:
-    """The rule structure the LMIs were built for (evidence pairs, max_active) holds every pair that fires together
-    on the premises' memberships (found on their sample, as when the certificate was made): fewer pairs would
-    drop conditions."""
+    """The rule structure the LMIs were built for (evidence pairs, max_active) holds every pair that can fire together
+    on the premises' memberships: a grid's neighbours, every pair of affine-weight products (not taken from a
+    sample, which a narrow overlap could slip between): fewer pairs would drop conditions."""
     ev = _evidence(cert)
     given = {tuple(sorted(map(int, p))) for p in ev.pairs}
-    check = ts.membership_check
-    fired = {tuple(sorted(map(int, p))) for p in check.fired_pairs}
-    return RecheckRow.check(f"the LMIs' rule structure (pairs {sorted(given)}, max_active {ev.max_active}) holds the "
-                            f"pairs the memberships fire on their sample ({sorted(fired)}, at most {check.most_active} "
-                            "rules at once)", fired <= given and check.most_active <= ev.max_active)
+    form, r = ts.premise_form, ts.n_rules
+    if hasattr(form, "combos"):  # a grid: rules fire together iff their points are neighbours on every axis
+        combos = form.combos
+        fired = {(i, j) for i in range(r) for j in range(i + 1, r)
+                 if all(abs(a - b) <= 1 for a, b in zip(combos[i], combos[j]))}
+        most = min(r, 2 ** len(form.grids))
+    else:  # products of affine weights: every pair may fire (a sample could miss a narrow overlap)
+        fired, most = {(i, j) for i in range(r) for j in range(i + 1, r)}, r
+    return RecheckRow.check(f"the LMIs' rule structure (pairs {sorted(given)}, max_active {ev.max_active}) holds every "
+                            f"pair the premises' memberships can fire ({sorted(fired)}, at most {most} at once)",
+                            fired <= given and most <= ev.max_active)
 
 
 def _rate_rows(cert: Certificate, data, rec: dict, fm, law, phi, c: float) -> list:
