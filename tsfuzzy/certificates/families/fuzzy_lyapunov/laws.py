@@ -31,9 +31,10 @@ from typing import Callable
 
 import numpy as np
 
+from ...core.verify import EPS
+
 __all__ = ["NonPDCLaw", "loop_velocity", "flow_enclosure", "hull_flow"]
 
-_EPS = np.finfo(float).eps
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,14 +54,18 @@ class NonPDCLaw:
         """K_j = F_j X_j^-1: the law at h = e_j (between the rules it is not their PDC interpolation)."""
         return np.array([np.linalg.solve(Xk.T, Fk.T).T for Fk, Xk in zip(self.F, self.X)])
 
-    def input_bound(self, level: float) -> np.ndarray:
-        """Per input, a bound of |u_s| on {x^T X(h)^-1 x <= level} (module notes), padded for rounding."""
+    def input_reach(self, level: float) -> np.ndarray:
+        """Per input, sqrt(level max_j F_sj X_j^-1 F_sj^T): the bound of |u_s| on {x^T X(h)^-1 x <= level}
+        (module notes), as computed."""
         worst = np.zeros(self.F.shape[1])
         for Fk, Xk in zip(self.F, self.X):
-            q = np.einsum("sn,sn->s", Fk, np.linalg.solve(Xk, Fk.T).T)
-            worst = np.maximum(worst, q)
+            worst = np.maximum(worst, np.einsum("sn,sn->s", Fk, np.linalg.solve(Xk, Fk.T).T))
+        return np.sqrt(max(level, 0.0) * np.maximum(worst, 0.0))
+
+    def input_bound(self, level: float) -> np.ndarray:
+        """:meth:`input_reach` padded for the rounding of the solves (for the rate proof's enclosure)."""
         cond = max(float(np.linalg.cond(Xk)) for Xk in self.X)
-        return np.sqrt(max(level, 0.0) * worst) * (1 + 64 * self.X.shape[1] * cond * _EPS) + 1e-300
+        return self.input_reach(level) * (1 + 64 * self.X.shape[1] * cond * EPS) + 1e-300
 
 
 def loop_velocity(ts, law, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -84,7 +89,7 @@ def hull_flow(G: tuple[np.ndarray, np.ndarray], lo: np.ndarray, hi: np.ndarray) 
     mid = Gs @ c
     rad = np.abs(Gs) @ r
     m = Gs.shape[1] + Gs.shape[2]
-    pad = 8 * (m + 4) * _EPS * (Gmag @ (np.abs(c) + r)) + 1e-300
+    pad = 8 * (m + 4) * EPS * (Gmag @ (np.abs(c) + r)) + 1e-300
     return (mid - rad - pad).min(axis=0), (mid + rad + pad).max(axis=0)
 
 

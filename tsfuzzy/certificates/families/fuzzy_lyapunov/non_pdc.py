@@ -150,9 +150,7 @@ class NonPDCSolution:
 
     def input_reach(self, level: float) -> float:
         """max_s sqrt(level max_j F_sj X_j^-1 F_sj^T): the largest |u_s| the law reaches bound on {V <= level}."""
-        worst = max(float(np.max(np.einsum("sn,sn->s", Fk, np.linalg.solve(Xk, Fk.T).T)))
-                    for Fk, Xk in zip(self.law.F, self.X))
-        return float(np.sqrt(max(level, 0.0) * max(worst, 0.0)))
+        return float(np.max(self.law.input_reach(level)))
 
     @property
     def P(self) -> InverseFuzzyMatrix:
